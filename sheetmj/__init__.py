@@ -1,0 +1,34 @@
+"""sheetmj: a thin rectangular sheet falling through air, on MuJoCo, checked.
+
+    import sheetmj
+    sc = sheetmj.load_scenario("report", ["sim.dt=0.005"])
+    traj = sheetmj.simulate(sc, engine="report")
+    traj.to_csv("out/trajectory.csv")
+"""
+
+from __future__ import annotations
+
+import os
+
+# Headless rendering by default (EGL: NVIDIA's on a GPU, Mesa's software EGL otherwise).
+# A user's own MUJOCO_GL wins. This must happen before mujoco is first imported.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from .engines import INTEGRATORS, simulate  # noqa: E402
+from .errors import DivergenceError, RenderError, ScenarioError, SheetmjError  # noqa: E402
+from .scenario import Scenario, load_scenario, preset_names  # noqa: E402
+from .trajectory import Trajectory  # noqa: E402
+
+__version__ = "0.1.0"
+__all__ = [
+    "INTEGRATORS",
+    "DivergenceError",
+    "RenderError",
+    "Scenario",
+    "ScenarioError",
+    "SheetmjError",
+    "Trajectory",
+    "load_scenario",
+    "preset_names",
+    "simulate",
+]

@@ -1,0 +1,63 @@
+"""The ``sheetmj`` command line: one subcommand per module in :mod:`sheetmj.commands`.
+
+    sheetmj drop report --out out --plots --video
+    sheetmj table report
+    sheetmj --help
+
+A :class:`~sheetmj.errors.SheetmjError` becomes one line on stderr and its exit status
+(2 for bad input, 3 for a diverged simulation); a traceback reaching a user is a bug.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from . import __version__
+from .errors import SheetmjError
+
+#: Subcommand modules under sheetmj.commands, in --help order. Each defines NAME, HELP,
+#: add_arguments(parser) and run(args) -> int.
+COMMANDS = ("drop", "table")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand registered."""
+    parser = argparse.ArgumentParser(
+        prog="sheetmj",
+        description="Simulate a thin rectangular sheet falling through air: the report's "
+        "aerodynamics on MuJoCo, a replica of the report's loop, a hand-written rigid-body "
+        "cross-check, and MuJoCo's own ellipsoid fluid model.",
+        epilog="Scenarios: a .toml file or a preset name (see 'sheetmj drop --help'). "
+        "Units are SI throughout; angles in the CSVs are radians.",
+    )
+    parser.add_argument("--version", action="version", version=f"sheetmj {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name in COMMANDS:
+        module = importlib.import_module(f".commands.{name.replace('-', '_')}", __package__)
+        p = sub.add_parser(
+            module.NAME, help=module.HELP, description=getattr(module, "DESCRIPTION", module.HELP),
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )  # fmt: skip
+        module.add_arguments(p)
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except SheetmjError as err:
+        print(f"sheetmj {args.command}: error: {err}", file=sys.stderr)
+        return err.exit_code
+    except KeyboardInterrupt:
+        print(f"sheetmj {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

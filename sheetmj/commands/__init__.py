@@ -1,0 +1,1 @@
+"""Subcommands of the ``sheetmj`` CLI, one module each (see :mod:`sheetmj.cli`)."""

@@ -1,0 +1,77 @@
+"""What every engine shares: the stop rule, divergence handling, recording rows.
+
+    rec = Recorder(scenario, engine="rigid", integrator="euler")
+    rec.add(t, pos, vel, quat, omega)         # once per instant, from t = 0
+    if rec.stop_reached(pos, R): ...
+    return rec.finish()                        # a Trajectory (raises DivergenceError)
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import DivergenceError
+from ..scenario import Scenario
+from ..trajectory import Trajectory, half_sizes, lowest_point
+
+
+class Recorder:
+    """Collects raw states row by row and turns them into a :class:`Trajectory`."""
+
+    def __init__(self, sc: Scenario, **meta: Any) -> None:
+        self.sc = sc
+        self.meta = meta
+        self.rows: list[tuple[np.ndarray, ...]] = []
+        self._half = np.asarray(half_sizes(sc))
+
+    def add(
+        self,
+        t: float,
+        pos: ArrayLike,
+        vel: ArrayLike,
+        quat: ArrayLike | None,
+        omega: ArrayLike,
+        euler: ArrayLike | None = None,
+    ) -> bool:
+        """Record one instant; returns False (and records nothing) if it is not finite."""
+        parts = [np.array(a, dtype=float) for a in (pos, vel, omega)]
+        extra = [np.array(a, dtype=float) for a in (quat, euler) if a is not None]
+        if not all(np.all(np.isfinite(p)) for p in parts + extra):
+            return False
+        q = None if quat is None else np.array(quat, dtype=float)
+        e = None if euler is None else np.array(euler, dtype=float)
+        self.rows.append((float(t), parts[0], parts[1], q, parts[2], e))
+        return True
+
+    def stop_reached(self, pos: ArrayLike, R: ArrayLike) -> bool:
+        """The scenario's stop rule for the state just recorded ("duration" never stops early).
+
+        "ground": the centre reaches z <= 0; "contact": the box's lowest corner does.
+        """
+        stop = self.sc.sim.stop
+        if stop == "ground":
+            return bool(np.asarray(pos)[2] <= 0)
+        if stop == "contact":
+            return bool(lowest_point(pos, R, self._half) <= 0)
+        return False
+
+    def trajectory(self, complete: bool = True) -> Trajectory:
+        """The rows so far as a Trajectory."""
+        t, pos, vel, quat, omega, euler = zip(*self.rows)
+        has_euler = euler[0] is not None
+        return Trajectory.from_states(
+            self.sc, np.array(t), np.array(pos), np.array(vel),
+            None if quat[0] is None else np.array(quat), np.array(omega),
+            euler=np.array(euler) if has_euler else None, complete=complete, **self.meta,
+        )  # fmt: skip
+
+    def diverged(self, t: float, why: str = "the state turned non-finite") -> DivergenceError:
+        """The error to raise: names the time, suggests a smaller dt, carries the rows so far."""
+        msg = (
+            f"simulation diverged at t = {t:.6g} s ({why}); try a smaller sim.dt "
+            f"(now {self.sc.sim.dt:g} s)"
+        )
+        return DivergenceError(msg, self.trajectory(complete=False))

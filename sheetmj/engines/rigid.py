@@ -1,0 +1,168 @@
+"""Engine ``rigid``: hand-written, physically consistent rigid-body motion, same forces.
+
+Orientation is a unit quaternion advanced by the body angular velocity; the lift torque
+is turned into the body frame (R^T tau) before Euler's equations
+I dw/dt = tau_b - w x (I w). Integrators:
+
+- ``euler``: MuJoCo's semi-implicit Euler (velocities first, then the position with the new
+  velocity and the orientation by the exponential map of the new body rate);
+- ``rk4``: MuJoCo's RK4, a Runge-Kutta-Munthe-Kaas method: stage orientations are the
+  step's start rotated by weighted sums of the stage rates pulled back through the exact
+  dexp^-1, so orientations converge at fourth order too;
+- ``rk45``: adaptive Dormand-Prince (scipy's solve_ivp, the report's "ode45") on
+  (pos, quat, vel, omega), rows at k dt from its dense output; tolerances settable.
+
+    traj = simulate_rigid(load_scenario("report"), "rk45", rtol=1e-10, atol=1e-12)
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .. import forces
+from ..model import initial_quat
+from ..rotations import dexpinv, quat_integrate, quat_mul, quat_to_matrix
+from ..scenario import Scenario
+from ..trajectory import Trajectory, half_sizes, lowest_point
+from .base import Recorder
+
+#: RK4's Butcher tableau, as MuJoCo's mj_RungeKutta uses it.
+RK4_A = ((0.5,), (0.0, 0.5), (0.0, 0.0, 1.0))
+RK4_B = (1 / 6, 1 / 3, 1 / 3, 1 / 6)
+
+
+class RigidSheet:
+    """Accelerations of the sheet as a free rigid body under gravity and the report's forces."""
+
+    def __init__(self, sc: Scenario) -> None:
+        self.p = forces.AeroParams.from_scenario(sc)
+        self.mass = sc.sheet.mass
+        self.inertia = np.asarray(sc.sheet.inertia)
+        self.g = np.array([0.0, 0.0, -sc.environment.gravity])
+
+    def accelerations(self, quat: np.ndarray, vel: np.ndarray,
+                      omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(linear acceleration [m/s^2] world, angular acceleration [rad/s^2] body)."""
+        R = quat_to_matrix(quat / np.linalg.norm(quat))
+        loads = forces.aero_loads(R[:, 2], vel, self.p)
+        acc = loads.force / self.mass + self.g
+        tau_body = R.T @ loads.torque
+        alpha = (tau_body - np.cross(omega, self.inertia * omega)) / self.inertia
+        return acc, alpha
+
+
+def _euler_step(body: RigidSheet, x: tuple, dt: float) -> tuple:
+    pos, quat, vel, omega = x
+    acc, alpha = body.accelerations(quat, vel, omega)
+    vel = vel + acc * dt
+    omega = omega + alpha * dt
+    return pos + vel * dt, quat_integrate(quat, omega, dt), vel, omega
+
+
+def _rk4_step(body: RigidSheet, x: tuple, dt: float) -> tuple:
+    # MuJoCo's RK4: a Runge-Kutta-Munthe-Kaas method. Stage orientations are
+    # q0 exp(h sum a_ij k_j), with k_j the stage rate pulled back through dexpinv.
+    pos0, quat0, vel0, omega0 = x
+    acc, alpha = body.accelerations(quat0, vel0, omega0)
+    stages = [(vel0, omega0, acc, alpha)]
+    rates = [omega0]
+    for a in RK4_A:
+        da, dal = (sum(c * s[i] for c, s in zip(a, stages)) for i in (2, 3))
+        dk = sum(c * k for c, k in zip(a, rates))
+        quat = quat_integrate(quat0, dk, dt)  # (the stage position is not needed: forces
+        vel, omega = vel0 + dt * da, omega0 + dt * dal
+        acc, alpha = body.accelerations(quat, vel, omega)  # depend on orientation, velocity)
+        stages.append((vel, omega, acc, alpha))
+        rates.append(dexpinv(dt * dk, omega))
+    dv, da, dal = (sum(b * s[i] for b, s in zip(RK4_B, stages)) for i in (0, 2, 3))
+    dk = sum(b * k for b, k in zip(RK4_B, rates))
+    return pos0 + dt * dv, quat_integrate(quat0, dk, dt), vel0 + dt * da, omega0 + dt * dal
+
+
+_STEPPERS = {"euler": _euler_step, "rk4": _rk4_step}
+
+
+def simulate_rigid(sc: Scenario, integrator: str = "euler", *, rtol: float | None = None,
+                   atol: float | None = None) -> Trajectory:
+    """Run one drop with the hand-written rigid body."""
+    if integrator == "rk45":
+        return _simulate_rk45(sc, rtol=rtol or 1e-9, atol=atol or 1e-12)
+    step = _STEPPERS[integrator]
+    body = RigidSheet(sc)
+    x = (np.asarray(sc.initial.position, dtype=float), initial_quat(sc),
+         np.asarray(sc.initial.velocity, dtype=float), np.asarray(sc.initial.omega, dtype=float))
+    rec = Recorder(sc, engine="rigid", integrator=integrator)
+    rec.add(0.0, x[0], x[2], x[1], x[3])
+    for k in range(1, sc.sim.n_steps + 1):
+        x = step(body, x, sc.sim.dt)
+        t = k * sc.sim.dt
+        if not rec.add(t, x[0], x[2], x[1], x[3]):
+            raise rec.diverged(t)
+        if rec.stop_reached(x[0], quat_to_matrix(x[1] / np.linalg.norm(x[1]))):
+            break
+    return rec.trajectory()
+
+
+# ---------------------------------------------------------------------- rk45
+
+
+def _rhs(body: RigidSheet):
+    def f(_t: float, y: np.ndarray) -> np.ndarray:
+        quat, vel, omega = y[3:7], y[7:10], y[10:13]
+        acc, alpha = body.accelerations(quat, vel, omega)
+        qdot = 0.5 * quat_mul(quat, np.concatenate([[0.0], omega]))
+        return np.concatenate([vel, qdot, acc, alpha])
+
+    return f
+
+
+def _stop_event(sc: Scenario):
+    if sc.sim.stop == "ground":
+        def event(_t: float, y: np.ndarray) -> float:
+            return float(y[2])
+    elif sc.sim.stop == "contact":
+        half = np.asarray(half_sizes(sc))
+
+        def event(_t: float, y: np.ndarray) -> float:
+            R = quat_to_matrix(y[3:7] / np.linalg.norm(y[3:7]))
+            return float(lowest_point(y[:3], R, half))
+    else:
+        return None
+    event.terminal = True  # type: ignore[attr-defined]
+    event.direction = -1  # type: ignore[attr-defined]
+    return event
+
+
+def _simulate_rk45(sc: Scenario, *, rtol: float, atol: float) -> Trajectory:
+    body = RigidSheet(sc)
+    f = _rhs(body)
+    dt, n = sc.sim.dt, sc.sim.n_steps
+    y0 = np.concatenate([sc.initial.position, initial_quat(sc), sc.initial.velocity,
+                         sc.initial.omega])  # fmt: skip
+    event = _stop_event(sc)
+    opts = {"method": "RK45", "rtol": rtol, "atol": atol, "dense_output": True}
+    sol = solve_ivp(f, (0.0, n * dt), y0, events=event, **opts)
+    if sol.status < 0:
+        raise Recorder(sc).diverged(float(sol.t[-1]), sol.message)
+    t_end = float(sol.t[-1])
+    k_last = min(int(math.floor(t_end / dt + 1e-9)), n)
+    times = np.arange(k_last + 1) * dt
+    ys = sol.sol(times).T if k_last > 0 else y0[None, :]
+    ys[0] = y0
+    if event is not None and sol.status == 1:
+        # the stop fell between rows: the last row is the first grid instant past it
+        k_stop = k_last + 1 if k_last * dt < t_end else k_last
+        if k_stop > k_last and k_stop <= n:
+            tail = solve_ivp(f, (t_end, k_stop * dt), sol.y[:, -1],
+                             **{**opts, "dense_output": False})
+            times = np.append(times, k_stop * dt)
+            ys = np.vstack([ys, tail.y[:, -1]])
+    quat = ys[:, 3:7] / np.linalg.norm(ys[:, 3:7], axis=1, keepdims=True)
+    rec = Recorder(sc, engine="rigid", integrator="rk45", rtol=rtol, atol=atol)
+    for t, y, q in zip(times, ys, quat):
+        if not rec.add(float(t), y[:3], y[7:10], q, y[10:13]):
+            raise rec.diverged(float(t))
+    return rec.trajectory()

@@ -1,0 +1,119 @@
+"""The MuJoCo model of a scenario: models/scene.xml edited through mujoco.MjSpec.
+
+The sheet's box size and mass, gravity, the time step and the integrator come from the
+scenario; the report's aerodynamic parameters travel inside the model as the custom numeric
+``sheetmj_aero`` (layout :data:`AERO_LAYOUT`), so a passive-force callback reads them from
+whatever model it is handed and does nothing for a model without them.
+
+    m = build_model(scenario, integrator="rk4")           # report aerodynamics (callback)
+    m = build_model(scenario, fluid="ellipsoid")          # MuJoCo's own fluid model
+    d = mujoco.MjData(m); set_initial_state(m, d, scenario)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .errors import UsageError
+from .rotations import euler_to_matrix, matrix_to_quat
+from .scenario import Scenario
+
+#: The name of the custom numeric that carries the report's aerodynamics, and its layout.
+AERO_NUMERIC = "sheetmj_aero"
+AERO_LAYOUT = (
+    "width", "height", "thickness",   # m
+    "rho",                            # kg/m^3
+    "gravity",                        # m/s^2
+    "mu",                             # Pa s
+    "cd", "cl",                       # -
+    "offset",                         # m
+    "wind_x", "wind_y", "wind_z",     # m/s
+)  # fmt: skip
+SHEET = "sheet"  # the name of the body, its free joint and its geom
+
+INTEGRATOR_ENUMS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+}
+
+
+def models_dir() -> Path:
+    """The folder holding sheet.xml and scene.xml.
+
+    Installed, they ship inside the package (sheetmj/models); in a source checkout or an
+    editable install they are the repository's top-level models/.
+    """
+    here = Path(__file__).resolve().parent
+    for folder in (here / "models", here.parent / "models"):
+        if (folder / "scene.xml").is_file():
+            return folder
+    raise UsageError(f"cannot find scene.xml beside {here}; reinstall sheetmj")
+
+
+def aero_vector(sc: Scenario) -> list[float]:
+    """The values of :data:`AERO_LAYOUT` for a scenario."""
+    s, e, a = sc.sheet, sc.environment, sc.aero
+    return [s.width, s.height, s.thickness, e.air_density, e.gravity, e.air_viscosity,
+            a.cd, a.cl, a.lift_offset, *e.wind]  # fmt: skip
+
+
+def build_spec(sc: Scenario, integrator: str = "euler", *, fluid: str = "report",
+               contacts: bool = False) -> mujoco.MjSpec:
+    """The scene as an MjSpec with the scenario applied (see :func:`build_model`)."""
+    if integrator not in INTEGRATOR_ENUMS:
+        raise UsageError(f"unknown MuJoCo integrator {integrator!r}; valid: "
+                         f"{', '.join(INTEGRATOR_ENUMS)}")
+    spec = mujoco.MjSpec.from_file(str(models_dir() / "scene.xml"))
+    geom = spec.geom(SHEET)
+    geom.size = [sc.sheet.width / 2, sc.sheet.height / 2, sc.sheet.thickness / 2]
+    geom.mass = sc.sheet.mass
+    opt = spec.option
+    opt.timestep = sc.sim.dt
+    opt.gravity = [0.0, 0.0, -sc.environment.gravity]
+    opt.integrator = INTEGRATOR_ENUMS[integrator]
+    if not contacts:
+        opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    if fluid == "report":
+        # MuJoCo's own fluid model off; the report's forces come from the callback
+        opt.density, opt.viscosity, opt.wind = 0.0, 0.0, [0.0, 0.0, 0.0]
+        spec.add_numeric(name=AERO_NUMERIC, data=aero_vector(sc), size=len(AERO_LAYOUT))
+    elif fluid == "ellipsoid":
+        env = sc.environment
+        opt.density, opt.viscosity, opt.wind = env.air_density, env.air_viscosity, list(env.wind)
+        geom.fluid_ellipsoid = 1.0
+        geom.fluid_coefs = list(sc.ellipsoid.fluidcoef)
+    elif fluid != "none":
+        raise UsageError(f"fluid must be 'report', 'ellipsoid' or 'none', got {fluid!r}")
+    return spec
+
+
+def build_model(sc: Scenario, integrator: str = "euler", *, fluid: str = "report",
+                contacts: bool = False) -> mujoco.MjModel:
+    """Compile the scene for a scenario.
+
+    integrator: "euler", "rk4" or "implicitfast". fluid: "report" (the custom numeric for
+    the callback, MuJoCo's fluid model off), "ellipsoid" (MuJoCo's ellipsoid model, no
+    numeric) or "none". contacts: floor contacts in the dynamics (off by default: a drop
+    ends at the floor, and sim.stop = "contact" only detects the first touch).
+    """
+    return build_spec(sc, integrator, fluid=fluid, contacts=contacts).compile()
+
+
+def initial_quat(sc: Scenario) -> np.ndarray:
+    """Body-to-world quaternion (w, x, y, z) of the scenario's initial Euler angles."""
+    return matrix_to_quat(euler_to_matrix(sc.initial.euler, sc.sim.euler_convention))
+
+
+def set_initial_state(m: mujoco.MjModel, d: mujoco.MjData, sc: Scenario) -> None:
+    """Free joint qpos = (position, quat), qvel = (velocity world, omega body)."""
+    j = m.joint(SHEET)
+    qa, va = j.qposadr[0], j.dofadr[0]
+    d.qpos[qa : qa + 3] = sc.initial.position
+    d.qpos[qa + 3 : qa + 7] = initial_quat(sc)
+    d.qvel[va : va + 3] = sc.initial.velocity
+    d.qvel[va + 3 : va + 6] = sc.initial.omega
+    d.time = 0.0

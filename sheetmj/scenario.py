@@ -1,0 +1,447 @@
+"""Scenarios: the sheet, the air, the aerodynamic coefficients, the initial state, the run.
+
+A scenario is a TOML file (or a packaged preset name) mapped one to one onto frozen
+dataclasses. Keys a file leaves out take the ``report`` preset's values; ``--set``
+overrides (``section.key=TOML literal``) apply last. Every value is checked, and a bad one
+raises :class:`~sheetmj.errors.ScenarioError` naming the key and the value.
+
+    from sheetmj.scenario import load_scenario
+    sc = load_scenario("report", ["sim.dt=0.005", "initial.omega=[0, 3, 0]"])
+    sc.sheet.inertia        # (Ixx, Iyy, Izz) [kg m^2]
+    sc.with_overrides({"sheet.mass": 0.02})
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import difflib
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import tomllib
+
+from .errors import ScenarioError
+
+Vec3 = tuple[float, float, float]
+
+STOPS = ("ground", "duration", "contact")
+CONVENTIONS = ("report", "zyx")
+SWEEP_KEYS = (
+    "initial.euler_deg",
+    "initial.omega",
+    "initial.velocity",
+    "initial.position",
+    "environment.wind",
+)
+
+
+# --------------------------------------------------------------------------- checks
+
+
+def _number(key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ScenarioError(f"{key} must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ScenarioError(f"{key} must be finite, got {value!r}")
+    return value
+
+
+def _positive(key: str, value: Any) -> float:
+    value = _number(key, value)
+    if value <= 0:
+        raise ScenarioError(f"{key} must be > 0, got {value!r}")
+    return value
+
+
+def _nonnegative(key: str, value: Any) -> float:
+    value = _number(key, value)
+    if value < 0:
+        raise ScenarioError(f"{key} must be >= 0, got {value!r}")
+    return value
+
+
+def _vector(key: str, value: Any, n: int = 3) -> tuple[float, ...]:
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise ScenarioError(f"{key} must be a list of exactly {n} numbers, got {value!r}")
+    return tuple(_number(f"{key}[{i}]", v) for i, v in enumerate(value))
+
+
+def _choice(key: str, value: Any, choices: tuple[str, ...]) -> str:
+    if value not in choices:
+        raise ScenarioError(
+            f"{key} must be one of {', '.join(repr(c) for c in choices)}, got {value!r}"
+        )
+    return value
+
+
+# --------------------------------------------------------------------------- sections
+
+
+@dataclass(frozen=True)
+class Sheet:
+    """The sheet: a thin box of uniform density.
+
+    width [m] along body x, height [m] along body y, thickness [m] along body z (the
+    normal), mass [kg].
+    """
+
+    width: float = 0.2
+    height: float = 0.15
+    thickness: float = 0.001
+    mass: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height", "thickness", "mass"):
+            object.__setattr__(self, name, _positive(f"sheet.{name}", getattr(self, name)))
+        if self.thickness >= min(self.width, self.height):
+            raise ScenarioError(
+                f"sheet.thickness must be smaller than sheet.width and sheet.height "
+                f"(it is a sheet), got {self.thickness!r}"
+            )
+
+    @property
+    def area(self) -> float:
+        """Full face area w h [m^2]."""
+        return self.width * self.height
+
+    @property
+    def volume(self) -> float:
+        """Volume w h t [m^3]."""
+        return self.width * self.height * self.thickness
+
+    @property
+    def inertia(self) -> Vec3:
+        """Principal moments about the centre [kg m^2]: m(h^2+t^2)/12, m(w^2+t^2)/12, m(w^2+h^2)/12."""
+        m, w, h, t = self.mass, self.width, self.height, self.thickness
+        return (m * (h**2 + t**2) / 12, m * (w**2 + t**2) / 12, m * (w**2 + h**2) / 12)
+
+
+@dataclass(frozen=True)
+class Environment:
+    """The air and gravity.
+
+    gravity [m/s^2] along -z, air_density [kg/m^3], air_viscosity [Pa s] (dynamic: the
+    Reynolds number, and MuJoCo's viscosity option), wind [m/s] in the world frame.
+    """
+
+    gravity: float = 9.81
+    air_density: float = 1.225
+    air_viscosity: float = 1.81e-5
+    wind: Vec3 = (1.5, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        for name in ("gravity", "air_density", "air_viscosity"):
+            value = _nonnegative(f"environment.{name}", getattr(self, name))
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "wind", _vector("environment.wind", self.wind))
+
+
+@dataclass(frozen=True)
+class Aero:
+    """The report's quasi-steady aerodynamics.
+
+    cd, cl: drag and lift coefficients [-] on the projected area; lift_offset [m]: the lift
+    acts this far from the centre along the normal (the source of the report's torque).
+    """
+
+    cd: float = 1.2
+    cl: float = 0.8
+    lift_offset: float = 0.001
+
+    def __post_init__(self) -> None:
+        for name in ("cd", "cl", "lift_offset"):
+            object.__setattr__(self, name, _number(f"aero.{name}", getattr(self, name)))
+
+
+@dataclass(frozen=True)
+class Initial:
+    """The state at t = 0.
+
+    position [m] and velocity [m/s] of the centre in the world frame; euler_deg [deg]
+    (yaw, pitch, roll) in the scenario's convention; omega [rad/s] in the body frame.
+    """
+
+    position: Vec3 = (0.0, 0.0, 1.5)
+    velocity: Vec3 = (0.0, 0.0, 0.0)
+    euler_deg: Vec3 = (20.0, 10.0, 0.0)
+    omega: Vec3 = (2.0, 2.0, 2.0)
+
+    def __post_init__(self) -> None:
+        for name in ("position", "velocity", "euler_deg", "omega"):
+            object.__setattr__(self, name, _vector(f"initial.{name}", getattr(self, name)))
+
+    @property
+    def euler(self) -> Vec3:
+        """(yaw, pitch, roll) [rad]."""
+        return tuple(math.radians(a) for a in self.euler_deg)  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class Sim:
+    """How the run goes.
+
+    dt [s]; duration [s] (the run never goes past floor(duration/dt) steps); stop:
+    "ground" (the centre reaches z <= 0), "duration", or "contact" (the sheet first touches
+    the floor); euler_convention: "report" (R = Rz(yaw) Rx(roll) Ry(pitch), the matrix the
+    report's code uses) or "zyx" (Rz Ry Rx).
+    """
+
+    dt: float = 0.01
+    duration: float = 5.0
+    stop: str = "ground"
+    euler_convention: str = "report"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "dt", _positive("sim.dt", self.dt))
+        object.__setattr__(self, "duration", _positive("sim.duration", self.duration))
+        _choice("sim.stop", self.stop, STOPS)
+        _choice("sim.euler_convention", self.euler_convention, CONVENTIONS)
+
+    @property
+    def n_steps(self) -> int:
+        """The most steps a run takes: floor(duration/dt), forgiving round-off of 1e-9."""
+        return int(math.floor(self.duration / self.dt + 1e-9))
+
+
+@dataclass(frozen=True)
+class Ellipsoid:
+    """MuJoCo's ellipsoid fluid model, for the ``ellipsoid`` engine.
+
+    fluidcoef: (blunt_drag, slender_drag, angular_drag, kutta_lift, magnus_lift) [-].
+    """
+
+    fluidcoef: tuple[float, float, float, float, float] = (0.5, 0.25, 1.5, 1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        coef = _vector("ellipsoid.fluidcoef", self.fluidcoef, 5)
+        object.__setattr__(self, "fluidcoef", coef)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """Per-component uniform ranges for ``sheetmj sweep``.
+
+    ranges maps a key of :data:`SWEEP_KEYS` to three (lo, hi) pairs, in that key's units.
+    """
+
+    ranges: dict[str, tuple[tuple[float, float], ...]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        clean: dict[str, tuple[tuple[float, float], ...]] = {}
+        for key, value in self.ranges.items():
+            if key not in SWEEP_KEYS:
+                raise ScenarioError(_unknown(f"sweep.{key}", key, SWEEP_KEYS, "sweep key"))
+            name = f'sweep."{key}"'
+            if not isinstance(value, (list, tuple)) or len(value) != 3:
+                raise ScenarioError(f"{name} must be 3 ranges [lo, hi], got {value!r}")
+            pairs = []
+            for i, pair in enumerate(value):
+                lo, hi = _vector(f"{name}[{i}]", pair, 2)
+                if lo > hi:
+                    raise ScenarioError(f"{name}[{i}] must have lo <= hi, got {list(pair)!r}")
+                pairs.append((lo, hi))
+            clean[key] = tuple(pairs)
+        object.__setattr__(self, "ranges", clean)
+
+
+SECTIONS: dict[str, type] = {
+    "sheet": Sheet,
+    "environment": Environment,
+    "aero": Aero,
+    "initial": Initial,
+    "sim": Sim,
+    "ellipsoid": Ellipsoid,
+}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A whole scenario. See the module docstring."""
+
+    name: str = "report"
+    sheet: Sheet = field(default_factory=Sheet)
+    environment: Environment = field(default_factory=Environment)
+    aero: Aero = field(default_factory=Aero)
+    initial: Initial = field(default_factory=Initial)
+    sim: Sim = field(default_factory=Sim)
+    ellipsoid: Ellipsoid = field(default_factory=Ellipsoid)
+    sweep: Sweep = field(default_factory=Sweep)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scenario as a TOML-shaped dict (lists for vectors)."""
+        out: dict[str, Any] = {"name": self.name}
+        for section in SECTIONS:
+            values = dataclasses.asdict(getattr(self, section))
+            out[section] = {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
+        out["sweep"] = {k: [list(p) for p in v] for k, v in self.sweep.ranges.items()}
+        return out
+
+    def with_overrides(self, overrides: dict[str, Any]) -> Scenario:
+        """A copy with ``{"section.key": value}`` replaced (validated again)."""
+        data = self.to_dict()
+        for key, value in overrides.items():
+            _assign(data, key, value)
+        return from_dict(data)
+
+    def to_toml(self) -> str:
+        """The scenario as TOML text that :func:`load_scenario` reads back unchanged."""
+        return dumps_toml(self.to_dict())
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def _unknown(where: str, name: str, valid: tuple[str, ...] | list[str], what: str) -> str:
+    close = difflib.get_close_matches(name, list(valid), n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else f"; valid: {', '.join(valid)}"
+    return f"unknown {what} {where!r}{hint}"
+
+
+def preset_names() -> list[str]:
+    """The packaged presets, usable wherever a scenario path is."""
+    files = resources.files("sheetmj.presets").iterdir()
+    return sorted(f.name[:-5] for f in files if f.name.endswith(".toml"))
+
+
+def _read_preset(name: str) -> dict[str, Any]:
+    text = resources.files("sheetmj.presets").joinpath(f"{name}.toml").read_text()
+    return tomllib.loads(text)
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise ScenarioError(f"cannot read scenario {str(path)!r}: {err.strerror}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(f"{path}: malformed TOML: {err}") from None
+
+
+def from_dict(data: dict[str, Any]) -> Scenario:
+    """Build and validate a Scenario from a TOML-shaped dict (every key given or defaulted)."""
+    kwargs: dict[str, Any] = {}
+    for key, value in data.items():
+        if key == "name":
+            if not isinstance(value, str) or not value:
+                raise ScenarioError(f"name must be a non-empty string, got {value!r}")
+            kwargs["name"] = value
+        elif key == "sweep":
+            kwargs["sweep"] = Sweep(ranges=dict(_table(key, value)))
+        elif key in SECTIONS:
+            cls = SECTIONS[key]
+            names = [f.name for f in dataclasses.fields(cls)]
+            for sub in _table(key, value):
+                if sub not in names:
+                    raise ScenarioError(_unknown(f"{key}.{sub}", sub, names, "key"))
+            kwargs[key] = cls(**value)
+        else:
+            raise ScenarioError(_unknown(key, key, ["name", *SECTIONS, "sweep"], "section"))
+    return Scenario(**kwargs)
+
+
+def _table(key: str, value: Any) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{key} must be a table [{key}], got {value!r}")
+    return value
+
+
+def _merge(base: dict[str, Any], top: dict[str, Any]) -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for key, value in top.items():
+        if key == "sweep":  # a file's [sweep] replaces the preset's
+            out[key] = copy.deepcopy(value)
+        elif isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key].update(copy.deepcopy(value))
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Split ``section.key=value``; the value is a TOML literal (a bare word is a string)."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ScenarioError(f"--set expects section.key=value, got {text!r}")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return key, value
+
+
+def _assign(data: dict[str, Any], key: str, value: Any) -> None:
+    if key == "name":
+        data["name"] = value
+        return
+    section, dot, sub = key.partition(".")
+    if section == "sweep" and dot:
+        data.setdefault("sweep", {})[sub.strip('"')] = value
+        return
+    if section not in SECTIONS:
+        raise ScenarioError(_unknown(key, section, ["name", *SECTIONS, "sweep"], "section"))
+    names = [f.name for f in dataclasses.fields(SECTIONS[section])]
+    if sub not in names:
+        raise ScenarioError(_unknown(key, sub, names, "key"))
+    data.setdefault(section, {})[sub] = value
+
+
+def load_scenario(source: str | Path | None = None, overrides: list[str] | None = None) -> Scenario:
+    """Load a scenario from a preset name or a .toml path, then apply ``--set`` overrides.
+
+    source: a preset name (see :func:`preset_names`) or a path; None means ``report``.
+    overrides: strings ``section.key=value`` with a TOML literal value.
+    """
+    base = _read_preset("report")
+    if source is None or str(source) in preset_names():
+        data = _read_preset(str(source or "report"))
+    else:
+        path = Path(source)
+        if path.suffix != ".toml" and not path.exists():
+            raise ScenarioError(
+                f"unknown scenario {str(source)!r}: not a file; presets: "
+                f"{', '.join(preset_names())}"
+            )
+        data = _read_toml(path)
+        if "name" not in data:
+            data["name"] = path.stem
+    data = _merge(base, data)
+    for text in overrides or []:
+        key, value = parse_override(text)
+        _assign(data, key, value)
+    return from_dict(data)
+
+
+# --------------------------------------------------------------------------- writing
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float, np.floating)):
+        return repr(float(value))
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {value!r} as TOML")
+
+
+def dumps_toml(data: dict[str, Any]) -> str:
+    """A small TOML writer for scenario dicts (top-level scalars, then one table each)."""
+    lines = [f"{k} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, dict)]
+    for key, table in data.items():
+        if isinstance(table, dict):
+            lines += ["", f"[{key}]"]
+            for sub, value in table.items():
+                name = sub if sub.isidentifier() else f'"{sub}"'
+                lines.append(f"{name} = {_toml_value(value)}")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,290 @@
+"""Trajectories: the rows every engine writes, one per instant t = k dt.
+
+An engine hands over its raw states (time, centre position and velocity, orientation,
+body angular velocity, and, for the report replica, its own Euler angles); this module
+derives every other column from them with the shared force model, so that every column of
+a row describes that one instant.
+
+    traj = Trajectory.from_states(scenario, t, pos, vel, quat, omega, engine="mujoco")
+    traj["PosZ"][-1]         # numpy arrays by column name
+    traj.to_csv("out/trajectory.csv")
+    Trajectory.from_csv("out/trajectory.csv")
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import forces
+from .errors import UsageError
+from .io import atomic_write_text
+from .rotations import matrix_to_euler, matrix_to_quat, quat_to_matrix
+from .scenario import Scenario
+
+Array = NDArray[np.float64]
+
+#: The report's 21 columns (Figure 4), in its order and with its names.
+REPORT_COLUMNS = (
+    "Time", "PosX", "PosY", "PosZ", "VelX", "VelY", "VelZ",
+    "Euler_yaw", "Euler_pitch", "Euler_roll", "Omega_x", "Omega_y", "Omega_z",
+    "L_x", "L_y", "L_z", "A_proj", "KE", "Drag", "Lift", "Reynolds",
+)  # fmt: skip
+QUAT_COLUMNS = ("Quat_w", "Quat_x", "Quat_y", "Quat_z")
+#: Useful extras: the sheet's unit normal (world frame) and its lowest point [m].
+EXTRA_COLUMNS = ("Normal_x", "Normal_y", "Normal_z", "MinZ")
+COLUMNS = REPORT_COLUMNS + QUAT_COLUMNS + EXTRA_COLUMNS
+
+UNITS = {
+    "Time": "s", "PosX": "m", "PosY": "m", "PosZ": "m", "VelX": "m/s", "VelY": "m/s",
+    "VelZ": "m/s", "Euler_yaw": "rad", "Euler_pitch": "rad", "Euler_roll": "rad",
+    "Omega_x": "rad/s", "Omega_y": "rad/s", "Omega_z": "rad/s", "L_x": "kg m^2/s",
+    "L_y": "kg m^2/s", "L_z": "kg m^2/s", "A_proj": "m^2", "KE": "J", "Drag": "N",
+    "Lift": "N", "Reynolds": "-", "Quat_w": "-", "Quat_x": "-", "Quat_y": "-", "Quat_z": "-",
+    "Normal_x": "-", "Normal_y": "-", "Normal_z": "-", "MinZ": "m",
+}  # fmt: skip
+
+
+def lowest_point(pos: ArrayLike, R: ArrayLike, half_sizes: ArrayLike) -> Array:
+    """z [m] of the lowest corner of a box with the given half sizes, centre pos, matrix R."""
+    R = np.asarray(R, dtype=float)
+    reach = np.sum(np.abs(R[..., 2, :]) * np.asarray(half_sizes, dtype=float), axis=-1)
+    return np.asarray(pos, dtype=float)[..., 2] - reach
+
+
+def half_sizes(sc: Scenario) -> tuple[float, float, float]:
+    """Half sizes [m] of the sheet's box (w/2, h/2, t/2)."""
+    s = sc.sheet
+    return (s.width / 2, s.height / 2, s.thickness / 2)
+
+
+@dataclass
+class Trajectory:
+    """Rows at t = k dt of one drop: ``data`` maps every name of :data:`COLUMNS` to an array.
+
+    meta: engine, integrator, scenario name, and ``complete`` (False after a divergence).
+    """
+
+    data: dict[str, Array]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ building
+
+    @classmethod
+    def from_states(
+        cls,
+        sc: Scenario,
+        t: ArrayLike,
+        pos: ArrayLike,
+        vel: ArrayLike,
+        quat: ArrayLike | None,
+        omega: ArrayLike,
+        *,
+        euler: ArrayLike | None = None,
+        **meta: Any,
+    ) -> Trajectory:
+        """Derive all columns from raw states (arrays with one row per instant).
+
+        t [s]; pos [m], vel [m/s] world frame; quat (w, x, y, z) body-to-world; omega
+        [rad/s] body frame. euler (yaw, pitch, roll) [rad], if given, is used as is (the
+        report replica's own angles) and quat may then be None (it is derived from the
+        Euler angles); otherwise the angles are derived from quat in the scenario's
+        convention.
+        """
+        conv = sc.sim.euler_convention
+        t = np.asarray(t, dtype=float)
+        pos, vel, omega = (np.asarray(a, dtype=float).reshape(-1, 3) for a in (pos, vel, omega))
+        if euler is not None:
+            from .rotations import euler_to_matrix
+
+            euler = np.asarray(euler, dtype=float).reshape(-1, 3)
+            R = euler_to_matrix(euler, conv)
+            quat = matrix_to_quat(R) if quat is None else np.asarray(quat, dtype=float)
+        else:
+            quat = np.asarray(quat, dtype=float).reshape(-1, 4)
+            R = quat_to_matrix(quat / np.linalg.norm(quat, axis=-1, keepdims=True))
+            euler = matrix_to_euler(R, conv)
+        normal = R[..., :, 2]
+        loads = forces.aero_loads(normal, vel, forces.AeroParams.from_scenario(sc))
+        inertia = np.asarray(sc.sheet.inertia)
+        L = omega * inertia
+        ke = 0.5 * sc.sheet.mass * np.sum(vel**2, -1) + 0.5 * np.sum(omega * L, -1)
+        cols = [t, *pos.T, *vel.T, *euler.T, *omega.T, *L.T, loads.area, ke,
+                np.linalg.norm(loads.drag, axis=-1), np.linalg.norm(loads.lift, axis=-1),
+                loads.reynolds, *quat.T, *normal.T, lowest_point(pos, R, half_sizes(sc))]  # fmt: skip
+        data = {name: np.ascontiguousarray(c, dtype=float) for name, c in zip(COLUMNS, cols)}
+        meta.setdefault("scenario", sc.name)
+        meta.setdefault("complete", True)
+        return cls(data, meta)
+
+    # ------------------------------------------------------------------ access
+
+    def __getitem__(self, name: str) -> Array:
+        try:
+            return self.data[name]
+        except KeyError:
+            raise UsageError(f"no column {name!r}; columns: {', '.join(self.data)}") from None
+
+    def __len__(self) -> int:
+        return len(self.data["Time"])
+
+    @property
+    def t(self) -> Array:
+        """Time [s], (n,)."""
+        return self.data["Time"]
+
+    def vec(self, *names: str) -> Array:
+        """Columns stacked as (n, k): ``traj.vec("PosX", "PosY", "PosZ")``."""
+        return np.stack([self[n] for n in names], axis=-1)
+
+    @property
+    def pos(self) -> Array:
+        """Centre position [m], (n, 3)."""
+        return self.vec("PosX", "PosY", "PosZ")
+
+    @property
+    def vel(self) -> Array:
+        """Centre velocity [m/s], (n, 3)."""
+        return self.vec("VelX", "VelY", "VelZ")
+
+    @property
+    def quat(self) -> Array:
+        """Body-to-world quaternion (w, x, y, z), (n, 4)."""
+        return self.vec(*QUAT_COLUMNS)
+
+    @property
+    def omega(self) -> Array:
+        """Body angular velocity [rad/s], (n, 3)."""
+        return self.vec("Omega_x", "Omega_y", "Omega_z")
+
+    @property
+    def normal(self) -> Array:
+        """Unit normal (world frame), (n, 3)."""
+        return self.vec("Normal_x", "Normal_y", "Normal_z")
+
+    @property
+    def complete(self) -> bool:
+        """False when the run stopped early on a divergence."""
+        return bool(self.meta.get("complete", True))
+
+    def flips(self) -> int:
+        """Sign changes of the normal's z component over the drop."""
+        s = np.sign(self["Normal_z"])
+        s = s[s != 0]
+        return int(np.count_nonzero(s[1:] != s[:-1]))
+
+    def summary(self) -> dict[str, Any]:
+        """Steps, touchdown time [s], landing point [m] (the last row)."""
+        return {
+            "steps": len(self) - 1,
+            "touchdown_time": float(self.t[-1]),
+            "landing": (float(self["PosX"][-1]), float(self["PosY"][-1])),
+            "flips": self.flips(),
+            "complete": self.complete,
+        }
+
+    # ------------------------------------------------------------------ files
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write every column with full double precision (atomically)."""
+        names = list(self.data)
+        block = np.column_stack([self.data[n] for n in names])
+        buf = io.StringIO()
+        buf.write(",".join(names) + "\n")
+        for row in block:
+            buf.write(",".join(repr(float(v)) for v in row) + "\n")
+        return atomic_write_text(path, buf.getvalue())
+
+    @classmethod
+    def from_csv(cls, path: str | Path) -> Trajectory:
+        """Read a CSV written by :meth:`to_csv` (any superset of the report's columns)."""
+        path = Path(path)
+        try:
+            with path.open(newline="") as f:
+                rows = list(csv.reader(f))
+        except OSError as err:
+            raise UsageError(f"cannot read trajectory {str(path)!r}: {err.strerror}") from None
+        if not rows or "Time" not in rows[0]:
+            raise UsageError(f"{path}: not a sheetmj trajectory CSV (no Time column)")
+        header = rows[0]
+        try:
+            block = np.array([[float(v) for v in r] for r in rows[1:] if r], dtype=float)
+        except ValueError as err:
+            raise UsageError(f"{path}: bad number in trajectory CSV: {err}") from None
+        block = block.reshape(-1, len(header))
+        data = {name: block[:, i].copy() for i, name in enumerate(header)}
+        return cls(data, {"source": str(path)})
+
+
+# ---------------------------------------------------------------------- the report's table
+
+
+def report_log(traj: Trajectory) -> dict[str, Array]:
+    """The report script's own log, rebuilt from rows at t = k dt.
+
+    Its row i (i = 1..N) has time (i-1) dt, the state after step i (pos, vel, Euler
+    angles, omega, L, KE) and A_proj, Drag, Lift, Reynolds of the state before it.
+    """
+    before = ("A_proj", "Drag", "Lift", "Reynolds")
+    log = {}
+    for name in REPORT_COLUMNS:
+        col = traj[name]
+        log[name] = col[:-1] if name == "Time" or name in before else col[1:]
+    return log
+
+
+def report_table(traj: Trajectory, dt: float, every: float = 0.1) -> dict[str, Array]:
+    """The Figure 4 table: the log every round(every/dt) rows from its first, plus the last."""
+    log = report_log(traj)
+    n = len(log["Time"])
+    stride = max(int(round(every / dt)), 1)
+    idx = list(range(0, n, stride))
+    if idx and idx[-1] != n - 1:
+        idx.append(n - 1)
+    return {name: col[idx] for name, col in log.items()}
+
+
+def _g(x: float, digits: int) -> str:
+    """MATLAB/Excel-like short form: 'digits' significant digits, E notation when small/large."""
+    if x == 0:
+        return "0"
+    if not math.isfinite(x):
+        return str(x)
+    exp = math.floor(math.log10(abs(x)))
+    if exp < -4 or exp >= digits:
+        m = f"{x:.{digits - 1}E}"
+        mant, e = m.split("E")
+        mant = mant.rstrip("0").rstrip(".")
+        return f"{mant}E{int(e):+03d}"
+    s = f"{x:.{max(digits - 1 - exp, 0)}f}"
+    return s.rstrip("0").rstrip(".") if "." in s else s
+
+
+def format_table(table: dict[str, Array], digits: int = 9) -> str:
+    """The table as the report prints it: two tab-separated halves, Time leading each."""
+    first = REPORT_COLUMNS[:11]
+    second = ("Time",) + REPORT_COLUMNS[11:]
+    out = []
+    for half in (first, second):
+        out.append("\t".join(half))
+        for i in range(len(table["Time"])):
+            cells = [_g(float(table["Time"][i]), 6) if n == "Time" else _g(float(table[n][i]), digits)
+                     for n in half]  # fmt: skip
+            out.append("\t".join(cells))
+        out.append("")
+    return "\n".join(out)
+
+
+def table_to_csv(table: dict[str, Array], path: str | Path) -> Path:
+    """Write the table (21 columns, full precision) atomically."""
+    lines = [",".join(REPORT_COLUMNS)]
+    for i in range(len(table["Time"])):
+        lines.append(",".join(repr(float(table[n][i])) for n in REPORT_COLUMNS))
+    return atomic_write_text(path, "\n".join(lines) + "\n")
