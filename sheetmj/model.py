@@ -86,6 +86,9 @@ def build_spec(sc: Scenario, integrator: str = "euler", *, fluid: str = "report"
         opt.density, opt.viscosity, opt.wind = env.air_density, env.air_viscosity, list(env.wind)
         geom.fluid_ellipsoid = 1.0
         geom.fluid_coefs = list(sc.ellipsoid.fluidcoef)
+        # MuJoCo's fluid models add no buoyancy: gravity compensation of rho V / m of the
+        # weight gives the report's rho V g upward, at the centre of mass
+        spec.body(SHEET).gravcomp = env.air_density * sc.sheet.volume / sc.sheet.mass
     elif fluid != "none":
         raise UsageError(f"fluid must be 'report', 'ellipsoid' or 'none', got {fluid!r}")
     return spec

@@ -7,13 +7,15 @@ from pathlib import Path
 
 from ..engines import check_engine, simulate
 from ..errors import DivergenceError
+from ..io import atomic_write_text
 from ..trajectory import Trajectory
 from .common import add_engine_args, add_scenario_args, scenario_from_args
 
 NAME = "drop"
 HELP = "simulate one drop and write DIR/trajectory.csv (and figures, video)"
 DESCRIPTION = """\
-Simulate one drop of the scenario's sheet and write DIR/trajectory.csv: the report's 21
+Simulate one drop of the scenario's sheet and write DIR/trajectory.csv (and the resolved
+DIR/scenario.toml, which reproduces the drop): the report's 21
 columns (Time, PosX..Reynolds; SI units, angles in radians), then Quat_w..Quat_z
 (body-to-world) and extras (Normal_x..z, MinZ). Row k is the instant t = k*dt; row 0 is
 the initial state. With sim.stop = "ground" the last row is the first with PosZ <= 0.
@@ -74,9 +76,11 @@ def run(args: argparse.Namespace) -> int:
     except DivergenceError as err:
         if err.trajectory is not None:
             path = err.trajectory.to_csv(out / "trajectory.csv")
+            atomic_write_text(out / "scenario.toml", sc.to_toml())
             print_summary(err.trajectory, path)
         raise
     path = traj.to_csv(out / "trajectory.csv")
+    atomic_write_text(out / "scenario.toml", sc.to_toml())
     print_summary(traj, path)
     if args.plots:
         from ..plots import save_drop_figures
