@@ -53,17 +53,17 @@ def _number(key: str, value: Any) -> float:
 
 
 def _positive(key: str, value: Any) -> float:
-    value = _number(key, value)
-    if value <= 0:
+    number = _number(key, value)
+    if number <= 0:
         raise ScenarioError(f"{key} must be > 0, got {value!r}")
-    return value
+    return number
 
 
 def _nonnegative(key: str, value: Any) -> float:
-    value = _number(key, value)
-    if value < 0:
+    number = _number(key, value)
+    if number < 0:
         raise ScenarioError(f"{key} must be >= 0, got {value!r}")
-    return value
+    return number
 
 
 def _vector(key: str, value: Any, n: int = 3) -> tuple[float, ...]:
@@ -387,7 +387,7 @@ def _assign(data: dict[str, Any], key: str, value: Any) -> None:
         data.setdefault("sweep", {})[sub.strip('"')] = value
         return
     if section not in SECTIONS:
-        raise ScenarioError(_unknown(key, section, ["name", *SECTIONS, "sweep"], "section"))
+        raise ScenarioError(_unknown(section, section, ["name", *SECTIONS, "sweep"], "section"))
     names = [f.name for f in dataclasses.fields(SECTIONS[section])]
     if sub not in names:
         raise ScenarioError(_unknown(key, sub, names, "key"))

@@ -268,9 +268,13 @@ def _g(x: float, digits: int) -> str:
 
 
 def format_table(table: dict[str, Array], digits: int = 9) -> str:
-    """The table as the report prints it: two tab-separated halves, Time leading each."""
-    first = REPORT_COLUMNS[:11]
-    second = ("Time",) + REPORT_COLUMNS[11:]
+    """The table as the report prints it: two tab-separated halves, Time leading each.
+
+    First half: Time, position, velocity, Euler angles, Reynolds; second: Time, omega, L,
+    A_proj, KE, Drag, Lift.
+    """
+    first = REPORT_COLUMNS[:10] + ("Reynolds",)  # the report's first half ends on Reynolds
+    second = ("Time",) + REPORT_COLUMNS[10:20]
     out = []
     for half in (first, second):
         out.append("\t".join(half))

@@ -69,12 +69,13 @@ def _rk4_step(body: RigidSheet, x: tuple, dt: float) -> tuple:
     acc, alpha = body.accelerations(quat0, vel0, omega0)
     stages = [(vel0, omega0, acc, alpha)]
     rates = [omega0]
+    # no force depends on position, so the stage positions are not needed
     for a in RK4_A:
         da, dal = (sum(c * s[i] for c, s in zip(a, stages)) for i in (2, 3))
         dk = sum(c * k for c, k in zip(a, rates))
-        quat = quat_integrate(quat0, dk, dt)  # (the stage position is not needed: forces
+        quat = quat_integrate(quat0, dk, dt)
         vel, omega = vel0 + dt * da, omega0 + dt * dal
-        acc, alpha = body.accelerations(quat, vel, omega)  # depend on orientation, velocity)
+        acc, alpha = body.accelerations(quat, vel, omega)
         stages.append((vel, omega, acc, alpha))
         rates.append(dexpinv(dt * dk, omega))
     dv, da, dal = (sum(b * s[i] for b, s in zip(RK4_B, stages)) for i in (0, 2, 3))

@@ -1,0 +1,122 @@
+"""Scenario files, presets and --set overrides: defaults, round trips, every refusal."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from sheetmj.cli import main
+from sheetmj.errors import ScenarioError
+from sheetmj.scenario import load_scenario, preset_names
+
+
+def test_the_report_preset_holds_listing_2_not_section_2_3():
+    sc = load_scenario("report")
+    assert (sc.sheet.mass, sc.aero.cd, sc.aero.cl) == (0.01, 1.2, 0.8)
+    assert sc.sheet.width == 0.2 and sc.sheet.height == 0.15 and sc.sheet.thickness == 0.001
+    assert sc.environment.wind == (1.5, 0.0, 0.0) and sc.initial.omega == (2.0, 2.0, 2.0)
+    assert sc.sim.dt == 0.01 and sc.sim.n_steps == 500 and "report" in preset_names()
+
+
+def test_a_file_overrides_only_what_it_states(tmp_path):
+    path = tmp_path / "card.toml"
+    path.write_text('[sheet]\nwidth = 0.089\nheight = 0.064\nmass = 0.0018\n[sim]\nstop = "duration"\n')
+    sc = load_scenario(path)
+    assert sc.name == "card" and sc.sheet.width == 0.089 and sc.sheet.thickness == 0.001
+    assert sc.sim.stop == "duration" and sc.aero.cd == 1.2
+
+
+def test_set_takes_toml_literals_and_repeats():
+    sc = load_scenario("report", ["initial.omega=[0,3,0]", 'sim.euler_convention="zyx"', "sim.dt=1e-3"])
+    assert sc.initial.omega == (0.0, 3.0, 0.0) and sc.sim.euler_convention == "zyx"
+    assert sc.sim.dt == 0.001 and sc.sim.n_steps == 5000
+
+
+def test_a_scenario_written_as_toml_loads_back_unchanged(tmp_path):
+    sc = load_scenario("report", ["environment.wind=[0.3,-0.2,0.1]", "sheet.mass=0.0123456789012345"])
+    path = tmp_path / "round.toml"
+    path.write_text(sc.to_toml())
+    assert load_scenario(path) == sc
+
+
+def test_inertia_is_the_thin_box_formula():
+    s = load_scenario("report").sheet
+    m, w, h, t = s.mass, s.width, s.height, s.thickness
+    assert s.inertia == (m * (h * h + t * t) / 12, m * (w * w + t * t) / 12, m * (w * w + h * h) / 12)
+
+
+def test_steps_forgive_round_off_in_duration_over_dt():
+    sc = load_scenario("report", ["sim.duration=0.3", "sim.dt=0.1"])
+    assert sc.sim.n_steps == 3 and math.floor(0.3 / 0.1) == 2
+
+
+REFUSALS = [
+    ("sheet.width=-1", "sheet.width must be > 0, got -1"),
+    ("sheet.height=0", "sheet.height must be > 0"),
+    ("sheet.mass=nan", "sheet.mass must be finite"),
+    ("sheet.thickness=0.15", "sheet.thickness must be smaller"),
+    ("sim.dt=0", "sim.dt must be > 0"),
+    ("sim.duration=-2", "sim.duration must be > 0"),
+    ("environment.gravity=-9.81", "environment.gravity must be >= 0"),
+    ("environment.air_density=-1", "environment.air_density must be >= 0"),
+    ("environment.air_viscosity=-1e-5", "environment.air_viscosity must be >= 0"),
+    ("environment.wind=[1,2]", "environment.wind must be a list of exactly 3 numbers"),
+    ("initial.omega=[1,2,inf]", "initial.omega[2] must be finite"),
+    ("initial.position=3", "initial.position must be a list of exactly 3 numbers"),
+    ("aero.cd=\"big\"", "aero.cd must be a number, got 'big'"),
+    ("sim.stop=floor", "sim.stop must be one of"),
+    ("sim.euler_convention=xyz", "sim.euler_convention must be one of"),
+    ("shet.width=1", "did you mean 'sheet'"),
+    ("sheet.widht=1", "did you mean 'width'"),
+    ("ellipsoid.fluidcoef=[1,2]", "ellipsoid.fluidcoef must be a list of exactly 5 numbers"),
+    ("sweep.initial.omega=[[1,0],[0,1],[0,1]]", "must have lo <= hi"),
+    ("sweep.initial.omegas=[[0,1],[0,1],[0,1]]", "did you mean 'initial.omega'"),
+    ("nonsense", "--set expects section.key=value"),
+]
+
+
+@pytest.mark.parametrize("override,message", REFUSALS)
+def test_bad_values_are_refused_naming_the_key_and_value(override, message):
+    with pytest.raises(ScenarioError, match=None) as err:
+        load_scenario("report", [override])
+    assert message in str(err.value)
+
+
+@pytest.mark.parametrize("override,message", REFUSALS[:6])
+def test_the_cli_refuses_in_one_line_with_status_2_and_writes_nothing(tmp_path, capsys, override, message):
+    out = tmp_path / "out"
+    assert main(["drop", "--engine", "report", "--set", override, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_malformed_toml_is_reported_with_file_and_line(tmp_path):
+    path = tmp_path / "broken.toml"
+    path.write_text('[sheet]\nwidth = 0.2\nheight = = 3\n')
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(path)
+    assert str(path) in str(err.value) and "line 3" in str(err.value)
+
+
+def test_an_unknown_section_in_a_file_suggests_the_closest(tmp_path):
+    path = tmp_path / "typo.toml"
+    path.write_text("[enviroment]\ngravity = 1.6\n")
+    with pytest.raises(ScenarioError, match="did you mean 'environment'"):
+        load_scenario(path)
+
+
+def test_an_unknown_preset_lists_the_valid_ones():
+    with pytest.raises(ScenarioError, match="presets: report"):
+        load_scenario("moon")
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--engine", "warp"], "unknown engine 'warp'; valid: mujoco"),
+    (["--engine", "report", "--integrator", "rk4"], "no integrator 'rk4'; valid: euler"),
+])
+def test_unknown_engines_and_integrators_list_the_valid_ones(tmp_path, capsys, args, message):
+    out = tmp_path / "out"
+    assert main(["drop", *args, "--out", str(out)]) == 2
+    assert message in capsys.readouterr().err and not out.exists()
