@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plots:
         from ..plots import save_drop_figures
 
-        for fig_path in save_drop_figures([traj], out, labels=[args.engine]):
+        for fig_path in save_drop_figures([traj], out, labels=[args.engine], sheet=sc.sheet):
             print(f"wrote {fig_path}")
     if args.video:
         from ..render import render_video

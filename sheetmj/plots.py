@@ -1,0 +1,320 @@
+"""The report's figures as matplotlib figures, for one run or several overlaid.
+
+Each ``figure_*`` function takes a list of trajectories and returns a
+:class:`matplotlib.figure.Figure` (built without pyplot: no global state, no display);
+only :func:`save_drop_figures` and the CLI write files. Several runs overlay on the same
+axes, one line per run per quantity: colour tells the quantity, line style the run.
+
+    trajs = [simulate(sc, engine="report"), simulate(sc, engine="mujoco")]
+    fig = figure_quantities(trajs, labels=["report", "mujoco"])  # Figure 1, 3 x 2 grid
+    fig = figure_3d(trajs, sheet=sc.sheet, at=0.5)               # the MATLAB 3D views
+    save_drop_figures(trajs, "out", fmt="svg")                   # all four, atomically
+
+Figure 4 draws the sheet from the CSV's quaternion columns; a CSV with only the report's
+21 columns falls back to its Euler angles in the report's convention.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+from .errors import UsageError
+from .io import atomic_path
+from .rotations import euler_to_matrix, quat_to_matrix
+from .trajectory import QUAT_COLUMNS, Trajectory
+
+#: File stems written by :func:`save_drop_figures`, in order.
+FIGURE_NAMES = ("figure1_quantities", "figure2_forces", "figure3_reynolds", "figure4_3d")
+FORMATS = ("png", "svg")
+#: The report's sheet [m] (width along body x, height along body y).
+REPORT_SHEET = (0.2, 0.15)
+#: The report draws the velocity arrow as velocity times this [s].
+ARROW_SCALE = 0.05
+
+_RUN_STYLES = ("-", "--", ":", "-.")
+_COMPONENT_COLOURS = ("C0", "C1", "C2")
+
+# The six panels of Figure 1: title, y label, columns, legend names (None: one quantity).
+_QUANTITY_PANELS = (
+    ("Position", "position [m]", ("PosX", "PosY", "PosZ"), ("x", "y", "z")),
+    ("Velocity", "velocity [m/s]", ("VelX", "VelY", "VelZ"), ("x", "y", "z")),
+    ("Euler angles", "angle [deg]", ("Euler_yaw", "Euler_pitch", "Euler_roll"),
+     ("yaw", "pitch", "roll")),
+    ("Angular velocity (body frame)", "angular velocity [rad/s]",
+     ("Omega_x", "Omega_y", "Omega_z"), ("x", "y", "z")),
+    ("Projected area", "area [m$^2$]", ("A_proj",), None),
+    ("Kinetic energy", "energy [J]", ("KE",), None),
+)  # fmt: skip
+_ANGLE_COLUMNS = ("Euler_yaw", "Euler_pitch", "Euler_roll")
+
+
+# ---------------------------------------------------------------------- checks and labels
+
+
+def default_label(traj: Trajectory) -> str:
+    """meta "label", else "engine", else the source CSV's file name, else "run"."""
+    for key in ("label", "engine"):
+        if traj.meta.get(key):
+            return str(traj.meta[key])
+    if traj.meta.get("source"):
+        return Path(traj.meta["source"]).name
+    return "run"
+
+
+def _check_runs(trajs: Sequence[Trajectory], labels: Sequence[str] | None) -> list[str]:
+    """The runs' labels; refuses no runs, empty runs and a label count that does not match."""
+    if len(trajs) == 0:
+        raise UsageError("trajectories: expected at least one, got none")
+    for i, traj in enumerate(trajs):
+        if len(traj) == 0:
+            raise UsageError(f"trajectory {i + 1} has no rows")
+    if labels is None:
+        labels = [default_label(traj) for traj in trajs]
+        if len(set(labels)) < len(labels):  # e.g. a/trajectory.csv and b/trajectory.csv
+            labels = [_long_label(traj, lab) for traj, lab in zip(trajs, labels)]
+        return labels
+    if len(labels) != len(trajs):
+        raise UsageError(
+            f"labels: expected {len(trajs)} (one per trajectory), got {len(labels)}"
+        )
+    return [str(lab) for lab in labels]
+
+
+def _long_label(traj: Trajectory, label: str) -> str:
+    src = traj.meta.get("source")
+    if src and not traj.meta.get("label") and not traj.meta.get("engine"):
+        p = Path(src)
+        return f"{p.parent.name}/{p.name}" if p.parent.name else p.name
+    return label
+
+
+def _style(run: int) -> str:
+    return _RUN_STYLES[run % len(_RUN_STYLES)]
+
+
+def _column(traj: Trajectory, name: str) -> np.ndarray:
+    """A column as plotted: Euler angles unwrapped and in degrees, others as in the CSV."""
+    col = traj[name]
+    return np.degrees(np.unwrap(col)) if name in _ANGLE_COLUMNS else col
+
+
+def _plot_panel(ax: Axes, trajs: Sequence[Trajectory], labels: list[str], columns: tuple,
+                names: tuple | None) -> None:
+    """One line per run per column; colour = column (or run, for one column), style = run."""
+    for run, (traj, label) in enumerate(zip(trajs, labels)):
+        for k, name in enumerate(columns):
+            if names is None:
+                colour, text = f"C{run % 10}", label
+            else:
+                colour = _COMPONENT_COLOURS[k % 3]
+                text = names[k] if len(trajs) == 1 else f"{names[k]}, {label}"
+            ax.plot(traj.t, _column(traj, name), color=colour, linestyle=_style(run),
+                    label=text, linewidth=1.4)
+    ax.set_xlabel("time [s]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small", loc="best")
+
+
+# ---------------------------------------------------------------------- figures 1-3
+
+
+def figure_quantities(trajs: Sequence[Trajectory], labels: Sequence[str] | None = None) -> Figure:
+    """Report Figure 1: position, velocity, Euler angles [deg], angular velocity, projected
+    area and kinetic energy against time, as a 3 x 2 grid."""
+    labels = _check_runs(trajs, labels)
+    fig = Figure(figsize=(12, 10.5), layout="constrained")
+    axes = fig.subplots(3, 2)
+    for ax, (title, ylabel, columns, names) in zip(axes.flat, _QUANTITY_PANELS):
+        _plot_panel(ax, trajs, labels, columns, names)
+        ax.set_title(title)
+        ax.set_ylabel(ylabel)
+    fig.suptitle("Physical quantities vs time")
+    return fig
+
+
+def figure_forces(trajs: Sequence[Trajectory], labels: Sequence[str] | None = None) -> Figure:
+    """Report Figure 2: drag and lift force magnitude [N] against time, on one axes."""
+    labels = _check_runs(trajs, labels)
+    fig = Figure(figsize=(8, 5), layout="constrained")
+    ax = fig.subplots()
+    _plot_panel(ax, trajs, labels, ("Drag", "Lift"), ("drag", "lift"))
+    ax.set_title("Drag and lift force vs time")
+    ax.set_ylabel("force magnitude [N]")
+    return fig
+
+
+def figure_reynolds(trajs: Sequence[Trajectory], labels: Sequence[str] | None = None) -> Figure:
+    """Report Figure 3: Reynolds number (of the velocity relative to the wind) against time."""
+    labels = _check_runs(trajs, labels)
+    fig = Figure(figsize=(8, 5), layout="constrained")
+    ax = fig.subplots()
+    _plot_panel(ax, trajs, labels, ("Reynolds",), None)
+    ax.set_title("Reynolds number vs time")
+    ax.set_ylabel("Reynolds number [-]")
+    return fig
+
+
+# ---------------------------------------------------------------------- figure 4 (3D)
+
+
+def _rotations(traj: Trajectory) -> np.ndarray:
+    """Body-to-world matrices (n, 3, 3): from the quaternions, else the report's Euler angles."""
+    if all(name in traj.data for name in QUAT_COLUMNS):
+        q = traj.quat
+        return quat_to_matrix(q / np.linalg.norm(q, axis=-1, keepdims=True))
+    return euler_to_matrix(traj.vec(*_ANGLE_COLUMNS), "report")
+
+
+def sheet_corners(pos: np.ndarray, R: np.ndarray, width: float, height: float) -> np.ndarray:
+    """World corners (4, 3) [m] of the sheet's face (+-w/2, +-h/2, 0) at centre pos, matrix R."""
+    w, h = width / 2, height / 2
+    body = np.array([[-w, -h, 0.0], [w, -h, 0.0], [w, h, 0.0], [-w, h, 0.0]])
+    return np.asarray(pos) + body @ np.asarray(R).T
+
+
+def _sheet_size(sheet: Any) -> tuple[float, float]:
+    if sheet is None:
+        return REPORT_SHEET
+    try:
+        w, h = float(sheet.width), float(sheet.height)
+    except (AttributeError, TypeError, ValueError):
+        raise UsageError(f"sheet: expected an object with width and height, got {sheet!r}") from None
+    if not (np.isfinite(w) and np.isfinite(h) and w > 0 and h > 0):
+        raise UsageError(f"sheet width and height must be > 0, got {w!r} x {h!r}")
+    return w, h
+
+
+def check_at(trajs: Sequence[Trajectory], at: float | None, name: str = "at") -> None:
+    """Refuse a time outside the runs' span (non-finite, before the first row or after the
+    last); name is the argument's name in the message."""
+    if at is None:
+        return
+    start = min(float(traj.t[0]) for traj in trajs)
+    end = max(float(traj.t[-1]) for traj in trajs)
+    if not np.isfinite(at) or at < start - 1e-9 or at > end + 1e-9:
+        raise UsageError(f"{name} must be a time within the runs' {start:g}..{end:g} s, got {at!r}")
+
+
+def row_at(traj: Trajectory, at: float | None) -> int:
+    """Index of the row nearest to time at [s]; the last row when at is None."""
+    return len(traj) - 1 if at is None else int(np.argmin(np.abs(traj.t - at)))
+
+
+def _draw_sheet(ax: Any, corners: np.ndarray, colour: str, alpha: float) -> None:
+    poly = Poly3DCollection([corners], facecolors=colour, edgecolors="k", linewidths=0.6,
+                            alpha=alpha)
+    ax.add_collection3d(poly)
+
+
+def _equal_limits(ax: Any, points: np.ndarray, margin: float, *, cube: bool) -> None:
+    """Limits holding every point with a margin [m], one scale on x, y and z.
+
+    cube: a cubic box (every axis as long as the longest); otherwise each axis spans its
+    own data and the box takes their proportions (a tall path stays a tall box).
+    """
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    half = (hi - lo) / 2 + margin
+    if cube:
+        half = np.full(3, half.max())
+    half = np.maximum(half, 0.15 * half.max())  # no flat box for a straight vertical fall
+    mid = (lo + hi) / 2
+    ax.set_xlim(mid[0] - half[0], mid[0] + half[0])
+    ax.set_ylim(mid[1] - half[1], mid[1] + half[1])
+    ax.set_zlim(mid[2] - half[2], mid[2] + half[2])
+    ax.set_box_aspect(tuple(half / half.max()), zoom=0.9)  # zoom < 1: room for labels
+
+
+def _label_3d(ax: Any, title: str) -> None:
+    ax.set_title(title)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]", labelpad=8)
+
+
+def figure_3d(trajs: Sequence[Trajectory], labels: Sequence[str] | None = None, *,
+              sheet: Any = None, at: float | None = None, n_sheets: int = 8) -> Figure:
+    """Figure 4, the report's two MATLAB 3D views.
+
+    Left: each run's centre path with the sheet drawn at n_sheets regular instants. Right:
+    a close-up of the sheet at the final row (or the row nearest time at [s]) with its
+    velocity arrow, drawn as velocity x 0.05 s as the report does. sheet: anything with
+    width and height [m] (a :class:`~sheetmj.scenario.Sheet`); default the report's
+    0.2 x 0.15 m. Both views use equal scales on x, y and z, so orientations are true.
+    """
+    labels = _check_runs(trajs, labels)
+    check_at(trajs, at)
+    w, h = _sheet_size(sheet)
+    if n_sheets < 1:
+        raise UsageError(f"n_sheets must be >= 1, got {n_sheets!r}")
+    fig = Figure(figsize=(14, 7), layout="constrained")
+    overall = fig.add_subplot(1, 2, 1, projection="3d")
+    close = fig.add_subplot(1, 2, 2, projection="3d")
+    path_points, close_points, times = [], [], []
+    for run, (traj, label) in enumerate(zip(trajs, labels)):
+        colour, R, pos = f"C{run % 10}", _rotations(traj), traj.pos
+        # ---- overall view: path and the sheet at regular instants
+        overall.plot(pos[:, 0], pos[:, 1], pos[:, 2], color=colour, linestyle=_style(run),
+                     label=f"centre path, {label}")
+        instants = np.linspace(traj.t[0], traj.t[-1], n_sheets)
+        for i in sorted({row_at(traj, t) for t in instants}):
+            corners = sheet_corners(pos[i], R[i], w, h)
+            _draw_sheet(overall, corners, colour, alpha=0.35)
+            path_points.append(corners)
+        path_points.append(pos)
+        # ---- close-up: the sheet at one instant and its velocity arrow
+        i = row_at(traj, at)
+        corners = sheet_corners(pos[i], R[i], w, h)
+        arrow = traj.vel[i] * ARROW_SCALE
+        _draw_sheet(close, corners, colour, alpha=0.6)
+        close.plot(*pos[i, :, None], marker="o", color=colour, linestyle="none",
+                   label=f"sheet, {label}")
+        close.quiver(*pos[i], *arrow, color="k", linewidth=1.5, arrow_length_ratio=0.2,
+                     label="velocity x 0.05 s" if run == len(trajs) - 1 else None)
+        close_points += [corners, pos[i] + arrow[None, :]]
+        times.append(float(traj.t[i]))
+    _equal_limits(overall, np.vstack(path_points), margin=0.05, cube=False)
+    _equal_limits(close, np.vstack(close_points), margin=0.1 * max(w, h), cube=True)
+    _label_3d(overall, "Overall trajectory")
+    when = f"t = {times[0]:.3g} s" if len(set(times)) == 1 else \
+        "t = " + ", ".join(f"{t:.3g}" for t in times) + " s"
+    _label_3d(close, f"Close-up at {when}")
+    overall.legend(fontsize="small", loc="upper right")
+    close.legend(fontsize="small", loc="upper right")
+    fig.suptitle("3D view of the falling sheet")
+    return fig
+
+
+# ---------------------------------------------------------------------- files
+
+
+def save_drop_figures(trajs: Sequence[Trajectory], out_dir: str | Path,
+                      labels: Sequence[str] | None = None, fmt: str = "png", *,
+                      sheet: Any = None, at: float | None = None) -> list[Path]:
+    """Write the four figures as out_dir/figure{1..4}_*.{png,svg} atomically; returns paths.
+
+    Every figure is built (and every argument checked) before the first file is written.
+    """
+    if fmt not in FORMATS:
+        raise UsageError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    figures = [
+        figure_quantities(trajs, labels),
+        figure_forces(trajs, labels),
+        figure_reynolds(trajs, labels),
+        figure_3d(trajs, labels, sheet=sheet, at=at),
+    ]
+    out_dir = Path(out_dir)
+    paths = []
+    for name, fig in zip(FIGURE_NAMES, figures):
+        path = out_dir / f"{name}.{fmt}"
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format=fmt, dpi=120)
+        fig.clear()  # free the artists; the Figure was never registered with pyplot
+        paths.append(path)
+    return paths

@@ -1,0 +1,281 @@
+"""Tests of sheetmj.plots and ``sheetmj plot``: the report's figures, one run or several."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+from sheetmj import load_scenario, simulate
+from sheetmj.cli import main
+from sheetmj.errors import UsageError
+from sheetmj.plots import (
+    FIGURE_NAMES,
+    figure_3d,
+    figure_forces,
+    figure_quantities,
+    figure_reynolds,
+    save_drop_figures,
+    sheet_corners,
+)
+from sheetmj.rotations import quat_to_matrix
+from sheetmj.scenario import Sheet
+from sheetmj.trajectory import REPORT_COLUMNS, Trajectory
+
+QUANTITY_TITLES = ["Position", "Velocity", "Euler angles", "Angular velocity (body frame)",
+                   "Projected area", "Kinetic energy"]  # fmt: skip
+PANEL_COLUMNS = [("PosX", "PosY", "PosZ"), ("VelX", "VelY", "VelZ"),
+                 ("Euler_yaw", "Euler_pitch", "Euler_roll"), ("Omega_x", "Omega_y", "Omega_z"),
+                 ("A_proj",), ("KE",)]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory) -> dict[str, Path]:
+    """CSVs of the report preset dropped by the report and rigid engines."""
+    sc = load_scenario("report")
+    base = tmp_path_factory.mktemp("runs")
+    return {e: simulate(sc, engine=e).to_csv(base / e / "trajectory.csv")
+            for e in ("report", "rigid")}
+
+
+def read_columns(path: Path) -> dict[str, np.ndarray]:
+    """The CSV's columns, read with the csv module (not with sheetmj)."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    block = np.array(rows[1:], dtype=float)
+    return {name: block[:, i] for i, name in enumerate(rows[0])}
+
+
+def legend_texts(ax) -> list[str]:
+    return [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+# ---------------------------------------------------------------------- figure 1
+
+
+def test_figure_quantities_is_a_titled_three_by_two_grid_with_units(runs):
+    fig = figure_quantities([Trajectory.from_csv(runs["report"])])
+    axes = fig.get_axes()
+    assert len(axes) == 6
+    assert [ax.get_title() for ax in axes] == QUANTITY_TITLES
+    assert axes[0].get_subplotspec().get_gridspec().get_geometry() == (3, 2)
+    for ax in axes:
+        assert ax.get_xlabel() == "time [s]"
+        assert "[" in ax.get_ylabel() and ax.get_legend() is not None
+    assert "[deg]" in axes[2].get_ylabel()
+
+
+def test_figure_quantities_lines_are_the_csv_columns_with_angles_in_degrees(runs):
+    cols = read_columns(runs["report"])
+    fig = figure_quantities([Trajectory.from_csv(runs["report"])])
+    for ax, names in zip(fig.get_axes(), PANEL_COLUMNS):
+        lines = ax.get_lines()
+        assert len(lines) == len(names)  # one line per quantity for one run
+        for line, name in zip(lines, names):
+            np.testing.assert_array_equal(line.get_xdata(), cols["Time"])
+            want = cols[name] * 180 / np.pi if name.startswith("Euler") else cols[name]
+            # The report replica's angles never wrap in this drop: degrees of the column.
+            np.testing.assert_allclose(line.get_ydata(), want, rtol=1e-12, atol=1e-12)
+    assert legend_texts(fig.get_axes()[2]) == ["yaw", "pitch", "roll"]
+
+
+def test_euler_angles_that_wrap_at_pi_are_plotted_unwrapped(runs):
+    traj = Trajectory.from_csv(runs["rigid"])
+    ramp = np.linspace(0.0, 4 * np.pi, len(traj))  # two full turns of yaw
+    traj.data["Euler_yaw"] = np.angle(np.exp(1j * ramp))  # principal values, jumps at pi
+    yaw_line = figure_quantities([traj]).get_axes()[2].get_lines()[0]
+    np.testing.assert_allclose(yaw_line.get_ydata(), np.degrees(ramp), atol=1e-9)
+
+
+# ---------------------------------------------------------------------- figures 2 and 3
+
+
+def test_figure_forces_plots_drag_and_lift_magnitudes_against_time(runs):
+    cols = read_columns(runs["report"])
+    fig = figure_forces([Trajectory.from_csv(runs["report"])])
+    (ax,) = fig.get_axes()
+    assert "Drag" in ax.get_title() and "lift" in ax.get_title()
+    assert ax.get_ylabel().endswith("[N]") and ax.get_xlabel() == "time [s]"
+    drag, lift = ax.get_lines()
+    np.testing.assert_array_equal(drag.get_ydata(), cols["Drag"])
+    np.testing.assert_array_equal(lift.get_ydata(), cols["Lift"])
+    np.testing.assert_array_equal(lift.get_xdata(), cols["Time"])
+    assert legend_texts(ax) == ["drag", "lift"]
+
+
+def test_figure_reynolds_plots_the_reynolds_column_against_time(runs):
+    cols = read_columns(runs["report"])
+    (ax,) = figure_reynolds([Trajectory.from_csv(runs["report"])], labels=["mine"]).get_axes()
+    assert ax.get_title() == "Reynolds number vs time"
+    (line,) = ax.get_lines()
+    np.testing.assert_array_equal(line.get_xdata(), cols["Time"])
+    np.testing.assert_array_equal(line.get_ydata(), cols["Reynolds"])
+    assert legend_texts(ax) == ["mine"]
+
+
+# ---------------------------------------------------------------------- figure 4
+
+
+def test_sheet_corners_span_the_sheet_in_the_plane_of_its_normal(runs):
+    traj = Trajectory.from_csv(runs["rigid"])
+    R = quat_to_matrix(traj.quat[-1])
+    c = sheet_corners(traj.pos[-1], R, 0.2, 0.15)
+    np.testing.assert_allclose(c.mean(axis=0), traj.pos[-1], atol=1e-15)
+    np.testing.assert_allclose((c - traj.pos[-1]) @ traj.normal[-1], 0.0, atol=1e-12)
+    edges = np.linalg.norm(np.diff(np.vstack([c, c[:1]]), axis=0), axis=1)
+    np.testing.assert_allclose(edges, [0.2, 0.15, 0.2, 0.15], rtol=1e-12)
+
+
+def test_figure_3d_draws_the_path_sheets_and_a_close_up_with_the_velocity_arrow(runs):
+    cols = read_columns(runs["report"])
+    fig = figure_3d([Trajectory.from_csv(runs["report"])], n_sheets=5)
+    overall, close = fig.get_axes()
+    assert overall.name == close.name == "3d"
+    assert overall.get_title() == "Overall trajectory"
+    assert close.get_title() == f"Close-up at t = {cols['Time'][-1]:.3g} s"
+    assert [overall.get_zlabel(), close.get_xlabel()] == ["z [m]", "x [m]"]
+    (path,) = overall.get_lines()
+    for got, name in zip(path.get_data_3d(), ("PosX", "PosY", "PosZ")):
+        np.testing.assert_array_equal(got, cols[name])
+    assert sum(isinstance(c, Poly3DCollection) for c in overall.collections) == 5
+    assert sum(isinstance(c, Poly3DCollection) for c in close.collections) == 1
+    (centre,) = close.get_lines()
+    last = [cols[n][-1] for n in ("PosX", "PosY", "PosZ")]
+    np.testing.assert_array_equal(np.ravel(centre.get_data_3d()), last)
+    tip = np.array(last) + 0.05 * np.array([cols[n][-1] for n in ("VelX", "VelY", "VelZ")])
+    for (lo, hi), x in zip((close.get_xlim(), close.get_ylim(), close.get_zlim()), tip):
+        assert lo < x < hi  # the arrow (velocity x 0.05 s) is inside the close-up
+    assert "velocity x 0.05 s" in legend_texts(close)
+
+
+def test_figure_3d_at_shows_the_row_nearest_that_time(runs):
+    cols = read_columns(runs["report"])
+    fig = figure_3d([Trajectory.from_csv(runs["report"])], at=0.304,
+                    sheet=Sheet(width=0.4, height=0.3))
+    close = fig.get_axes()[1]
+    k = int(np.argmin(np.abs(cols["Time"] - 0.304)))
+    assert cols["Time"][k] == pytest.approx(0.3)
+    centre = np.ravel(close.get_lines()[0].get_data_3d())
+    np.testing.assert_array_equal(centre, [cols[n][k] for n in ("PosX", "PosY", "PosZ")])
+    assert close.get_title() == "Close-up at t = 0.3 s"
+    # The 0.4 m sheet fits in the close-up (its half diagonal is 0.25 m).
+    assert np.diff(close.get_xlim())[0] > 0.5
+
+
+def test_figure_3d_refuses_a_time_outside_the_run(runs):
+    with pytest.raises(UsageError, match="at must be a time within"):
+        figure_3d([Trajectory.from_csv(runs["report"])], at=5.0)
+
+
+def test_a_csv_without_quaternions_is_drawn_from_its_report_euler_angles(runs, tmp_path):
+    traj = Trajectory.from_csv(runs["report"])
+    only = tmp_path / "report_columns.csv"
+    Trajectory({n: traj[n] for n in REPORT_COLUMNS}).to_csv(only)
+    from sheetmj.plots import _rotations
+
+    np.testing.assert_allclose(_rotations(Trajectory.from_csv(only)),
+                               quat_to_matrix(traj.quat), atol=1e-12)
+    assert len(figure_3d([Trajectory.from_csv(only)]).get_axes()) == 2
+
+
+# ---------------------------------------------------------------------- overlays
+
+
+def test_two_runs_overlay_one_line_per_run_per_quantity_with_their_labels(runs):
+    trajs = [Trajectory.from_csv(runs[e]) for e in ("report", "rigid")]
+    labels = ["report engine", "rigid engine"]
+    quantities = figure_quantities(trajs, labels)
+    for ax, names in zip(quantities.get_axes(), PANEL_COLUMNS):
+        assert len(ax.get_lines()) == 2 * len(names)
+        texts = legend_texts(ax)
+        assert len(texts) == 2 * len(names)
+        assert all(any(lab in t for t in texts) for lab in labels)
+    area = quantities.get_axes()[4].get_lines()
+    for line, traj in zip(area, trajs):
+        np.testing.assert_array_equal(line.get_xdata(), traj.t)
+        np.testing.assert_array_equal(line.get_ydata(), traj["A_proj"])
+    assert area[0].get_linestyle() != area[1].get_linestyle()
+    (ax,) = figure_reynolds(trajs, labels).get_axes()
+    assert legend_texts(ax) == labels
+    assert len(figure_forces(trajs, labels).get_axes()[0].get_lines()) == 4
+    overall = figure_3d(trajs, labels).get_axes()[0]
+    assert len(overall.get_lines()) == 2
+
+
+def test_default_labels_tell_apart_csvs_that_share_a_file_name(runs):
+    trajs = [Trajectory.from_csv(runs[e]) for e in ("report", "rigid")]
+    (ax,) = figure_reynolds(trajs).get_axes()
+    assert legend_texts(ax) == ["report/trajectory.csv", "rigid/trajectory.csv"]
+
+
+def test_a_label_count_that_does_not_match_the_runs_is_refused(runs):
+    traj = Trajectory.from_csv(runs["report"])
+    with pytest.raises(UsageError, match="labels: expected 1"):
+        figure_forces([traj], labels=["a", "b"])
+    with pytest.raises(UsageError, match="at least one"):
+        figure_reynolds([])
+
+
+# ---------------------------------------------------------------------- files and CLI
+
+
+def test_save_drop_figures_writes_the_four_figures_as_svg(runs, tmp_path):
+    paths = save_drop_figures([Trajectory.from_csv(runs["report"])], tmp_path, fmt="svg")
+    assert paths == [tmp_path / f"{name}.svg" for name in FIGURE_NAMES]
+    for p in paths:
+        assert b"<svg" in p.read_bytes()[:1000]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in paths)
+
+
+def test_plot_command_writes_four_pngs_and_prints_their_paths(runs, tmp_path, capsys):
+    out = tmp_path / "figs"
+    argv = ["plot", str(runs["report"]), str(runs["rigid"]), "--label", "report",
+            "--label", "rigid", "--out", str(out)]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out.split()
+    for name in FIGURE_NAMES:
+        path = out / f"{name}.png"
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert str(path) in printed
+
+
+def test_plot_command_with_a_wrong_label_count_exits_2_and_writes_nothing(runs, tmp_path, capsys):
+    out = tmp_path / "figs"
+    assert main(["plot", str(runs["report"]), str(runs["rigid"]), "--label", "only",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--label: expected 2 (one per CSV), got 1" in err
+    assert not out.exists()
+
+
+def test_plot_command_with_at_past_the_run_exits_2_and_writes_nothing(runs, tmp_path, capsys):
+    out = tmp_path / "figs"
+    assert main(["plot", str(runs["report"]), "--at", "9", "--out", str(out)]) == 2
+    assert "--at must be a time within" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_plot_command_reads_the_scenario_beside_the_first_csv(runs, tmp_path, capsys):
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    csv_path = run_dir / "trajectory.csv"
+    csv_path.write_bytes(runs["report"].read_bytes())
+    (run_dir / "scenario.toml").write_text("[sheet]\nwidth = -1.0\n")
+    assert main(["plot", str(csv_path), "--out", str(tmp_path / "figs")]) == 2
+    assert "sheet.width" in capsys.readouterr().err
+    assert not (tmp_path / "figs").exists()
+    # An explicit --scenario wins over the file beside the CSV.
+    assert main(["plot", str(csv_path), "--scenario", "report", "--format", "svg"]) == 0
+    assert (run_dir / "figure4_3d.svg").is_file()
+
+
+def test_drop_with_plots_writes_the_figures_beside_the_csv(tmp_path, capsys):
+    out = tmp_path / "drop"
+    assert main(["drop", "report", "--engine", "report", "--out", str(out), "--plots"]) == 0
+    printed = capsys.readouterr().out
+    for name in FIGURE_NAMES:
+        assert (out / f"{name}.png").is_file()
+        assert f"wrote {out / name}.png" in printed
