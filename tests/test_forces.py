@@ -23,7 +23,8 @@ def test_drag_opposes_the_relative_velocity():
     n, v = _random_states()
     loads = forces.aero_loads(n, v, P)
     v_rel = v - P.wind
-    cos = np.sum(loads.drag * v_rel, -1) / (np.linalg.norm(loads.drag, axis=-1) * np.linalg.norm(v_rel, axis=-1))
+    norms = np.linalg.norm(loads.drag, axis=-1) * np.linalg.norm(v_rel, axis=-1)
+    cos = np.sum(loads.drag * v_rel, -1) / norms
     assert np.all(cos[loads.area > 1e-9] < -1 + 1e-12)
 
 
@@ -32,7 +33,8 @@ def test_lift_is_perpendicular_to_the_relative_velocity():
     loads = forces.aero_loads(n, v, P)
     v_rel = v - P.wind
     dot = np.sum(loads.lift * v_rel, -1)
-    assert np.all(np.abs(dot) <= 1e-12 * np.linalg.norm(loads.lift, axis=-1) * np.linalg.norm(v_rel, axis=-1) + 1e-15)
+    norms = np.linalg.norm(loads.lift, axis=-1) * np.linalg.norm(v_rel, axis=-1)
+    assert np.all(np.abs(dot) <= 1e-12 * norms + 1e-15)
 
 
 def test_lift_over_drag_is_cl_over_cd():

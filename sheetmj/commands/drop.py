@@ -48,11 +48,15 @@ def print_summary(traj: Trajectory, out: Path | None = None) -> None:
     """Steps, touchdown time, landing point (and where the CSV went)."""
     s = traj.summary()
     x, y = s["landing"]
-    state = "complete" if s["complete"] else "INCOMPLETE (diverged)"
+    state = "complete" if s["complete"] else "INCOMPLETE: the simulation diverged"
     print(f"engine {traj.meta.get('engine')} / {traj.meta.get('integrator')}: "
           f"{s['steps']} steps, {state}")
-    print(f"touchdown t = {s['touchdown_time']:.4f} s, landing point x = {x:.4f} m, "
-          f"y = {y:.4f} m, flips = {s['flips']}")
+    if s["complete"]:
+        print(f"touchdown t = {s['touchdown_time']:.4f} s, landing point x = {x:.4f} m, "
+              f"y = {y:.4f} m, flips = {s['flips']}")
+    else:
+        print(f"last finite state t = {s['touchdown_time']:.4f} s at x = {x:.4f} m, "
+              f"y = {y:.4f} m, z = {traj['PosZ'][-1]:.4f} m")
     if out is not None:
         print(f"wrote {out}")
 

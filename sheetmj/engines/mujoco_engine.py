@@ -10,7 +10,8 @@ callback's forces are integrated explicitly.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import contextlib
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import mujoco
@@ -51,18 +52,31 @@ def run_model(
                        d.qpos[qa + 3 : qa + 7], d.qvel[va + 3 : va + 6])
 
     record(0.0)
-    with installed(callback):
+    with installed(callback), quiet_warnings() as said:
         for k in range(1, sc.sim.n_steps + 1):
             mujoco.mj_step(m, d)
             t = k * sc.sim.dt
             bad = [w for w in _BAD if d.warning[w].number > 0]
             if bad:
-                raise rec.diverged(t, f"MuJoCo warning {mujoco.mjtWarning(bad[0]).name}")
+                text = said[-1] if said else mujoco.mjtWarning(bad[0]).name
+                raise rec.diverged(t, f"MuJoCo: {text}")
             if not record(t):
                 raise rec.diverged(t)
             if _stopped(sc, m, d, qa):
                 break
     return rec.trajectory()
+
+
+@contextlib.contextmanager
+def quiet_warnings() -> Iterator[list[str]]:
+    """Collect MuJoCo's warning texts instead of printing them; restore the handler after."""
+    said: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda text: said.append(str(text).strip()))
+    try:
+        yield said
+    finally:
+        mujoco.set_mju_user_warning(previous)
 
 
 def _stopped(sc: Scenario, m: mujoco.MjModel, d: mujoco.MjData, qa: int) -> bool:

@@ -1,0 +1,73 @@
+"""``sheetmj check``: MuJoCo vs the hand-written rigid body, and convergence orders."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import UsageError
+from ..io import atomic_path, atomic_write_text
+from .common import add_scenario_args, info, scenario_from_args
+
+NAME = "check"
+HELP = "cross-check mujoco against rigid, and measure convergence orders"
+DESCRIPTION = """\
+1. Runs the scenario with the mujoco and the rigid engine, with euler and with rk4, and
+   prints the largest deviations over the whole drop in position [m], orientation
+   (angle between the attitudes) [rad], velocity [m/s] and angular velocity [rad/s].
+   The two implement the same schemes, so these are round-off (about 1e-15).
+2. A convergence study: mujoco's euler and rk4 over a ladder of dt, against rigid rk45
+   at tight tolerance, all compared at t = --horizon. Prints observed orders (euler
+   about 1, rk4 about 4) and writes DIR/convergence.csv and DIR/convergence.png."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """SCENARIO, --set, --out, --horizon, --levels, --no-convergence."""
+    add_scenario_args(p)
+    p.add_argument("--out", default="out/check", metavar="DIR", help="output folder; default out/check")
+    p.add_argument("--horizon", type=float, default=0.4, metavar="S",
+                   help="time [s] at which the convergence study compares; default 0.4")
+    p.add_argument("--levels", type=int, default=5, metavar="N",
+                   help="dt values per ladder (each half the previous); default 5")
+    p.add_argument("--no-convergence", action="store_true", help="skip the convergence study")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print deviations, then the convergence study, and write its files."""
+    from ..check import convergence, convergence_figure, deviations
+
+    sc = scenario_from_args(args)
+    if not args.horizon > 0:
+        raise UsageError(f"--horizon must be > 0 s, got {args.horizon!r}")
+    if args.levels < 2:
+        raise UsageError(f"--levels must be at least 2, got {args.levels!r}")
+    print(f"mujoco vs rigid on scenario {sc.name!r} (dt = {sc.sim.dt:g} s, whole drop):")
+    print(f"{'integrator':<12}{'rows':>6}{'position [m]':>15}{'orientation [rad]':>19}"
+          f"{'velocity [m/s]':>16}{'omega [rad/s]':>15}")
+    for integrator in ("euler", "rk4"):
+        d = deviations(sc, integrator)
+        rows = f"{d.rows}" + ("" if d.same_length else "*")
+        print(f"{integrator:<12}{rows:>6}{d.position:>15.3e}{d.orientation:>19.3e}"
+              f"{d.velocity:>16.3e}{d.omega:>15.3e}")
+    if args.no_convergence:
+        return 0
+    info("convergence study (this takes a few seconds)...", args.quiet)
+    study = convergence(sc, horizon=args.horizon, levels=args.levels)
+    print(f"\nconvergence at t = {study.horizon:g} s against rigid rk45 (rtol {study.rtol:g}):")
+    lines = ["integrator,dt_s,error_m,observed_order"]
+    for name in ("euler", "rk4"):
+        print(f"{name}: observed order {study.orders[name]:.2f} (fitted); per halving: "
+              + ", ".join(f"{p:.2f}" for p in study.pairwise[name]))
+        for i, (dt, err) in enumerate(zip(study.dts[name], study.errors[name])):
+            order = "" if i == 0 else repr(float(study.pairwise[name][i - 1]))
+            print(f"  dt = {dt:<10.6g} s   error = {err:.3e} m")
+            lines.append(f"{name},{float(dt)!r},{float(err)!r},{order}")
+    out = Path(args.out)
+    csv_path = atomic_write_text(out / "convergence.csv", "\n".join(lines) + "\n")
+    fig = convergence_figure(study)
+    png = out / "convergence.png"
+    with atomic_path(png) as tmp:
+        fig.savefig(tmp, format="png", dpi=120)
+    print(f"wrote {csv_path}\nwrote {png}")
+    return 0

@@ -1,0 +1,206 @@
+"""MuJoCo against the hand-written rigid body, and the physics every engine must obey."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from sheetmj import load_scenario, simulate
+from sheetmj.callback import installed, report_passive
+from sheetmj.check import compare_trajectories, convergence
+from sheetmj.cli import main
+from sheetmj.model import build_model
+from sheetmj.rotations import euler_to_matrix, matrix_to_euler, quat_to_matrix
+from sheetmj.trajectory import Trajectory
+
+SCENARIOS = {
+    "report": [],
+    "card_zyx": ["sheet.width=0.089", "sheet.height=0.064", "sheet.thickness=0.0003",
+                 "sheet.mass=0.0018", 'sim.euler_convention="zyx"', "environment.wind=[0.4,-1.1,0.2]",
+                 "initial.euler_deg=[-40,65,130]", "initial.omega=[-1,4,0.5]", "sim.dt=0.004"],
+    "paper_fast_dt": ["sheet.width=0.297", "sheet.height=0.21", "sheet.thickness=0.0001",
+                      "sheet.mass=0.005", "aero.cd=1.9", "aero.cl=0.4", "aero.lift_offset=0.01",
+                      "initial.velocity=[0.5,0,-1]", "sim.dt=0.0025", "initial.position=[0,0,3]"],
+}
+
+
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+@pytest.mark.parametrize("name", list(SCENARIOS))
+def test_mujoco_and_rigid_agree_to_round_off_over_whole_drops(name, integrator):
+    sc = load_scenario("report", SCENARIOS[name])
+    a, b = simulate(sc, "mujoco", integrator), simulate(sc, "rigid", integrator)
+    dev = compare_trajectories(a, b)
+    assert dev.same_length and len(a) > 50
+    assert dev.position <= 1e-10 and dev.orientation <= 1e-9 and dev.velocity <= 1e-9
+    assert np.abs(a.quat - b.quat).max() <= 1e-10
+
+
+def test_observed_orders_are_one_for_euler_and_four_for_rk4():
+    study = convergence(load_scenario("report"), horizon=0.4, levels=4)
+    assert 0.9 <= study.orders["euler"] <= 1.1
+    assert 3.5 <= study.orders["rk4"] <= 4.5
+    assert study.errors["rk4"][-1] < 1e-5
+
+
+def _no_aero(extra=()):
+    return load_scenario("report", ["aero.cd=0", "aero.cl=0", 'sim.stop="duration"',
+                                    "sim.duration=0.6", *extra])
+
+
+@pytest.mark.parametrize("extra", [(), ("sheet.mass=0.002", "sim.dt=0.003", "initial.velocity=[1,-2,3]")])
+def test_without_aerodynamics_the_discrete_free_fall_with_buoyancy_is_exact(extra):
+    sc = _no_aero(extra)
+    s, e = sc.sheet, sc.environment
+    a = -(s.mass - e.air_density * s.volume) * e.gravity / s.mass
+    k = np.arange(sc.sim.n_steps + 1)
+    dt, z0, vz0 = sc.sim.dt, sc.initial.position[2], sc.initial.velocity[2]
+    # semi-implicit Euler: v_k = v0 + k a dt, z_k = z0 + k dt v0 + a dt^2 k (k + 1) / 2
+    z_euler = z0 + k * dt * vz0 + a * dt**2 * k * (k + 1) / 2
+    z_exact = z0 + k * dt * vz0 + 0.5 * a * (k * dt) ** 2
+    for engine, integrator, z in [("report", "euler", z_euler), ("mujoco", "euler", z_euler),
+                                  ("rigid", "euler", z_euler), ("mujoco", "rk4", z_exact),
+                                  ("rigid", "rk4", z_exact), ("rigid", "rk45", z_exact)]:
+        traj = simulate(sc, engine, integrator)
+        assert np.allclose(traj["PosZ"], z, rtol=0, atol=1e-12), (engine, integrator)
+        assert np.allclose(traj["VelZ"], vz0 + a * k * dt, rtol=0, atol=1e-12), (engine, integrator)
+        assert np.allclose(traj["PosX"], sc.initial.position[0] + sc.initial.velocity[0] * k * dt, atol=1e-12)
+
+
+@pytest.mark.parametrize("sheet", [[], ["sheet.width=0.1", "sheet.height=0.3", "sheet.mass=0.004"],
+                                   ["aero.cd=2.0", "sheet.mass=0.03", "environment.air_density=1.0"]])
+@pytest.mark.parametrize("engine", ["mujoco", "rigid", "report"])
+def test_a_flat_sheet_in_still_air_reaches_its_terminal_speed(engine, sheet):
+    sc = load_scenario("report", ["environment.wind=[0,0,0]", "initial.euler_deg=[0,0,0]",
+                                  "initial.omega=[0,0,0]", 'sim.stop="duration"', "sim.duration=4",
+                                  "sim.dt=0.002", *sheet])
+    s, e = sc.sheet, sc.environment
+    weight = (s.mass - e.air_density * s.volume) * e.gravity
+    v_t = math.sqrt(2 * weight / (e.air_density * sc.aero.cd * s.area))
+    traj = simulate(sc, engine)
+    assert traj["VelZ"][-1] == pytest.approx(-v_t, rel=1e-5)
+    assert np.abs(traj.vel[-1, :2]).max() < 1e-12 and traj["Normal_z"][-1] == pytest.approx(1.0)
+
+
+def test_torque_free_tumbling_conserves_energy_and_momentum_and_flips_about_the_middle_axis():
+    sc = load_scenario("report", ["aero.cd=0", "aero.cl=0", "initial.omega=[0.01,5,0.01]",
+                                  'sim.stop="duration"', "sim.duration=6", "sim.dt=0.002"])
+    for engine in ("mujoco", "rigid"):
+        traj = simulate(sc, engine, "rk4")
+        inertia = np.array(sc.sheet.inertia)
+        w = traj.omega
+        energy = 0.5 * np.sum(inertia * w * w, -1)
+        l_world = np.einsum("nij,nj->ni", quat_to_matrix(traj.quat), inertia * w)
+        assert np.ptp(energy) / energy[0] < 1e-8
+        assert np.abs(l_world - l_world[0]).max() / np.linalg.norm(l_world[0]) < 1e-8
+        # the intermediate axis is y (Ixx < Iyy < Izz): spin about it turns over
+        assert np.count_nonzero(np.diff(np.sign(w[:, 1]))) >= 1
+        assert w[:, 1].min() < -4
+    stable = simulate(sc.with_overrides({"initial.omega": [0.01, 0.01, 5]}), "mujoco", "rk4")
+    assert stable.omega[:, 2].min() > 4.9  # about the major axis it does not
+
+
+@pytest.mark.parametrize("dims", [(0.2, 0.15, 0.001, 0.01), (0.089, 0.064, 0.0003, 0.0018),
+                                  (0.5, 0.02, 0.0015, 0.2)])
+def test_mujocos_compiled_inertia_is_the_thin_box_formula(dims):
+    w, h, t, m = dims
+    sc = load_scenario("report", [f"sheet.width={w}", f"sheet.height={h}", f"sheet.thickness={t}",
+                                  f"sheet.mass={m}"])
+    model = build_model(sc)
+    b = model.body("sheet").id
+    expected = np.array([m * (h * h + t * t), m * (w * w + t * t), m * (w * w + h * h)]) / 12
+    assert np.allclose(model.body_inertia[b], expected, rtol=1e-12, atol=0)
+    assert model.body_mass[b] == pytest.approx(m, rel=1e-12)
+    assert np.array_equal(model.body_iquat[b], [1, 0, 0, 0]) and not model.body_ipos[b].any()
+    assert model.opt.density == 0 and model.opt.viscosity == 0
+
+
+def test_the_callback_is_restored_even_when_the_simulation_raises():
+    def mine(m, d):
+        pass
+
+    mujoco.set_mjcb_passive(mine)
+    try:
+        with pytest.raises(RuntimeError), installed(report_passive):
+            assert mujoco.get_mjcb_passive() is report_passive
+            raise RuntimeError("boom")
+        assert mujoco.get_mjcb_passive() is mine
+    finally:
+        mujoco.set_mjcb_passive(None)
+
+
+def test_the_callback_only_adds_and_ignores_models_without_its_coefficients():
+    plain = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body name="sheet"><freejoint/><geom type="box" size=".1 .1 .01"/>'
+        "</body></worldbody></mujoco>")
+    d = mujoco.MjData(plain)
+    d.qvel[:3] = [3, 0, -2]
+    with installed(report_passive):
+        mujoco.mj_forward(plain, d)
+    assert not d.qfrc_passive.any()
+    sc = load_scenario("report")
+    m = build_model(sc)
+    d = mujoco.MjData(m)
+    d.qvel[:3] = [0, 0, -2]
+    mujoco.mj_forward(m, d)
+    without = d.qfrc_passive.copy()
+    with installed(report_passive):
+        mujoco.mj_forward(m, d)
+    assert d.qfrc_passive[2] > without[2] + 1e-4  # drag and buoyancy push up on a falling sheet
+
+
+@pytest.mark.parametrize("convention", ["report", "zyx"])
+def test_euler_angles_round_trip_through_the_orientation(convention):
+    rng = np.random.default_rng(3)
+    e = np.stack([rng.uniform(-3, 3, 50), rng.uniform(-1.5, 1.5, 50), rng.uniform(-3, 3, 50)], -1)
+    if convention == "report":  # the middle factor there is roll: asin range
+        e = e[:, [0, 2, 1]]
+    assert np.allclose(matrix_to_euler(euler_to_matrix(e, convention), convention), e, atol=1e-12)
+
+
+def test_the_report_matrix_is_rz_rx_ry_with_the_reports_third_row():
+    yaw, pitch, roll = 0.3, -0.7, 0.4
+    R = euler_to_matrix([yaw, pitch, roll], "report")
+    third = [-math.cos(roll) * math.sin(pitch), math.sin(roll), math.cos(roll) * math.cos(pitch)]
+    assert np.allclose(R[2], third, atol=1e-15)
+
+
+@pytest.mark.parametrize("engine", ["mujoco", "rigid", "report"])
+def test_each_stop_rule_ends_on_the_right_row(engine):
+    ground = simulate(load_scenario("report"), engine)
+    assert ground["PosZ"][-1] <= 0 < ground["PosZ"][-2]
+    contact = simulate(load_scenario("report", ['sim.stop="contact"']), engine)
+    assert contact["MinZ"][-1] <= 1e-9 and contact["MinZ"][-2] > 0 and len(contact) < len(ground)
+    duration = simulate(load_scenario("report", ['sim.stop="duration"', "sim.duration=0.25"]), engine)
+    assert len(duration) == 26 and duration.t[-1] == pytest.approx(0.25)
+
+
+def test_rows_are_the_instants_k_dt_with_the_initial_state_first():
+    sc = load_scenario("report")
+    traj = simulate(sc, "mujoco")
+    assert np.array_equal(traj.t, np.arange(len(traj)) * sc.sim.dt)
+    assert traj.pos[0].tolist() == list(sc.initial.position)
+    assert np.allclose(traj.omega[0], sc.initial.omega) and np.allclose(traj.vel[0], 0)
+
+
+def test_a_diverging_drop_stops_with_status_3_and_keeps_the_finite_rows(tmp_path, capsys):
+    out = tmp_path / "out"
+    args = ["drop", "--set", "sheet.mass=0.0005", "--set", "sim.dt=0.2", "--set", "aero.cd=5",
+            "--set", "initial.velocity=[0,0,-30]", "--out", str(out)]
+    assert main(args) == 3
+    captured = capsys.readouterr()
+    assert "diverged at t = 0.4 s" in captured.err and "smaller sim.dt" in captured.err
+    assert captured.err.count("\n") == 1 and "INCOMPLETE" in captured.out
+    traj = Trajectory.from_csv(out / "trajectory.csv")
+    assert len(traj) == 2 and all(np.all(np.isfinite(c)) for c in traj.data.values())
+
+
+def test_the_rk45_rows_sit_on_the_same_grid_and_end_below_ground():
+    sc = load_scenario("report")
+    traj = simulate(sc, "rigid", "rk45")
+    assert np.allclose(traj.t, np.arange(len(traj)) * sc.sim.dt, atol=1e-15)
+    assert traj["PosZ"][-1] <= 0 < traj["PosZ"][-2]
+    rk4 = simulate(sc, "mujoco", "rk4")
+    assert len(rk4) == len(traj) and np.abs(rk4.pos - traj.pos).max() < 1e-4
