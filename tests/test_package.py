@@ -1,0 +1,44 @@
+"""The installed package is whole: every subcommand imports, the models and presets ship."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import sheetmj
+from sheetmj.cli import COMMANDS, build_parser
+from sheetmj.model import models_dir
+
+
+def test_every_subcommand_is_registered_and_has_help():
+    parser = build_parser()
+    text = parser.format_help()
+    for name in COMMANDS:
+        assert name in text
+
+
+def test_the_models_and_the_report_preset_ship_with_the_package():
+    folder = models_dir()
+    assert (folder / "scene.xml").is_file() and (folder / "sheet.xml").is_file()
+    assert "report" in sheetmj.preset_names()
+
+
+def test_the_console_script_runs_outside_the_source_tree(tmp_path):
+    out = tmp_path / "drop"
+    code = "import sys; from sheetmj.cli import main; sys.exit(main(sys.argv[1:]))"
+    run = subprocess.run([sys.executable, "-c", code, "drop", "--engine", "report", "--out", str(out)],
+                         cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert run.returncode == 0, run.stderr
+    assert (out / "trajectory.csv").is_file() and (out / "scenario.toml").is_file()
+    assert Path(sheetmj.__file__).parent.name == "sheetmj"
+
+
+def test_mujoco_gl_defaults_to_egl_but_a_users_choice_wins():
+    code = "import os, sheetmj; print(os.environ['MUJOCO_GL'])"
+    env_default = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                 env={"PATH": "/usr/bin:/bin"}, check=True)
+    assert env_default.stdout.strip() == "egl"
+    env_user = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              env={"PATH": "/usr/bin:/bin", "MUJOCO_GL": "osmesa"}, check=True)
+    assert env_user.stdout.strip() == "osmesa"
