@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..engines import simulate
+from ..errors import UsageError
 from ..trajectory import format_table, report_table, table_to_csv
 from .common import add_scenario_args, scenario_from_args
 
@@ -30,6 +31,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print the table; write it if --out is given."""
+    if not args.every > 0:
+        raise UsageError(f"--every must be > 0 s, got {args.every!r}")
+    if not 1 <= args.digits <= 17:
+        raise UsageError(f"--digits must be between 1 and 17, got {args.digits!r}")
     sc = scenario_from_args(args)
     traj = simulate(sc, engine="report")
     table = report_table(traj, sc.sim.dt, every=args.every)
