@@ -54,6 +54,10 @@ def main(argv: list[str] | None = None) -> int:
     except SheetmjError as err:
         print(f"sheetmj {args.command}: error: {err}", file=sys.stderr)
         return err.exit_code
+    except OSError as err:  # a folder that is a file, a full disk, no permission...
+        where = f": {err.filename!r}" if err.filename else ""
+        print(f"sheetmj {args.command}: error: {err.strerror or err}{where}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"sheetmj {args.command}: interrupted", file=sys.stderr)
         return 130
