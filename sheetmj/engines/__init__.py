@@ -17,6 +17,7 @@ INTEGRATORS: dict[str, tuple[str, ...]] = {
     "mujoco": ("euler", "rk4", "implicitfast"),
     "rigid": ("euler", "rk4", "rk45"),
     "report": ("euler",),
+    "ellipsoid": ("euler", "rk4", "implicitfast"),
 }
 
 
@@ -49,4 +50,8 @@ def simulate(sc: Scenario, engine: str = "mujoco", integrator: str | None = None
         from .mujoco_engine import simulate_mujoco
 
         return simulate_mujoco(sc, integrator, **options)
+    if engine == "ellipsoid":
+        from .ellipsoid import simulate_ellipsoid
+
+        return simulate_ellipsoid(sc, integrator, **options)
     raise AssertionError(engine)

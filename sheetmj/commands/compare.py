@@ -1,0 +1,135 @@
+"""``sheetmj compare``: the four engines on one scenario, tabulated, overlaid (and filmed)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from ..compare import ENGINES, REFERENCE, compare_rows, format_markdown, run_engines, write_compare_csv
+from ..engines import check_engine
+from ..errors import UsageError
+from ..io import atomic_write_text
+from ..scenario import Scenario
+from ..trajectory import Trajectory
+from .common import add_scenario_args, info, scenario_from_args
+
+NAME = "compare"
+HELP = "run report, rigid, mujoco and ellipsoid on one scenario; table, figures, video"
+DESCRIPTION = f"""\
+Run the engines {', '.join(ENGINES)} on one scenario (integrator euler unless
+--integrator ENGINE=NAME says otherwise) and print DIR/compare.md, also written as
+DIR/compare.csv: one row per engine with touchdown time [s] (the last row's), landing x
+and y [m], horizontal drift from the start [m], mean descent speed [m/s] (height lost /
+time), peak speed [m/s], peak |omega| [rad/s], flips (sign changes of the normal's z
+component), and the largest distance [m] of the centre from the {REFERENCE} engine's
+over the instants both runs have. Also writes each run as DIR/trajectory_<engine>.csv,
+the resolved DIR/scenario.toml, and the report's figures with the four runs overlaid
+(DIR/figure1..4_*.png); with --video, DIR/compare.mp4: the engines' close-ups side by
+side, left to right in table order, labelled, at --slowmo.
+
+The ellipsoid engine's A_proj, Drag and Lift columns are MuJoCo's own (its ellipsoid's
+projected area and its fluid force split along and across v_rel); the others' are the
+report model's. A run that diverges keeps its rows up to the last finite state and is
+marked "(diverged)"."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """SCENARIO, --set, --out, --integrator ENGINE=NAME, --video, --slowmo, --quiet."""
+    add_scenario_args(p)
+    p.add_argument("--out", default="out", metavar="DIR", help="output folder; default: out")
+    p.add_argument("--integrator", dest="integrators", action="append", default=[],
+                   metavar="ENGINE=NAME",
+                   help="integrator of one engine, e.g. ellipsoid=implicitfast; repeatable; "
+                   "default: euler for every engine")
+    p.add_argument("--video", action="store_true",
+                   help="also write DIR/compare.mp4, the engines side by side")
+    p.add_argument("--slowmo", type=float, default=2.0, metavar="X",
+                   help="video seconds per simulated second; default 2")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def parse_integrators(items: list[str]) -> dict[str, str]:
+    """ENGINE=NAME pairs, each checked against the engine's integrators."""
+    out = {}
+    for item in items:
+        engine, sep, name = item.partition("=")
+        if not sep or engine not in ENGINES:
+            raise UsageError(f"--integrator expects ENGINE=NAME with ENGINE one of "
+                             f"{', '.join(ENGINES)}, got {item!r}")
+        out[engine] = check_engine(engine, name)
+    return out
+
+
+def _label(frames: np.ndarray, text: str) -> np.ndarray:
+    """Paint text (white on a dark box) into the bottom-left corner of every frame."""
+    from matplotlib import font_manager, ft2font
+
+    font = ft2font.FT2Font(font_manager.findfont(font_manager.FontProperties(weight="bold")))
+    font.set_size(max(10, frames.shape[1] // 18), 72)
+    font.set_text(text)
+    font.draw_glyphs_to_bitmap(antialiased=True)
+    alpha = np.asarray(font.get_image(), dtype=np.float32)[..., None] / 255.0
+    h, w = (min(a, b - 8) for a, b in zip(alpha.shape[:2], frames.shape[1:3]))
+    out = frames.copy()
+    out[:, -h - 8 :, : w + 8] //= 2
+    region = out[:, -h - 4 : -4, 4 : w + 4].astype(np.float32)
+    out[:, -h - 4 : -4, 4 : w + 4] = (region * (1 - alpha[:h, :w]) + 255 * alpha[:h, :w]).astype(np.uint8)
+    return out
+
+
+def write_video(sc: Scenario, trajs: dict[str, Trajectory], path: Path, *, slowmo: float,
+                quiet: bool) -> Path:
+    """The engines' close-ups side by side (left to right in table order) in one MP4.
+
+    Each engine is rendered with :func:`sheetmj.render.render_frames` (view "closeup",
+    480 x 360 px) and labelled; a shorter run holds its last frame until the longest ends.
+    """
+    import mediapy
+
+    from ..errors import RenderError
+    from ..io import atomic_path
+    from ..render import ensure_ffmpeg, render_frames
+
+    fps = 30
+    clips = []
+    for name, traj in trajs.items():
+        info(f"rendering {name}", quiet)
+        frames = render_frames(sc, traj, fps=fps, size=(480, 360), slowmo=slowmo, view="closeup")
+        clips.append(_label(frames, name))
+    n = max(len(c) for c in clips)
+    clips = [np.concatenate([c, np.repeat(c[-1:], n - len(c), axis=0)]) for c in clips]
+    ensure_ffmpeg()
+    with atomic_path(path) as tmp:
+        try:
+            mediapy.write_video(tmp, np.concatenate(clips, axis=2), fps=fps, codec="h264",
+                                crf=20, encoded_format="yuv420p")
+        except (RuntimeError, OSError, ValueError) as err:
+            raise RenderError(f"cannot write {path}: {str(err).splitlines()[0]}") from None
+    return path
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the engines, print and write the table, then the figures and the video."""
+    sc = scenario_from_args(args)
+    integrators = parse_integrators(args.integrators)
+    out = Path(args.out)
+    trajs = run_engines(sc, **integrators)
+    rows = compare_rows(trajs)
+    text = f"Scenario `{sc.name}`, dt = {sc.sim.dt:g} s\n\n" + format_markdown(rows)
+    print(text, end="")
+    written = [atomic_write_text(out / "compare.md", text),
+               write_compare_csv(out / "compare.csv", rows),
+               atomic_write_text(out / "scenario.toml", sc.to_toml())]
+    written += [traj.to_csv(out / f"trajectory_{name}.csv") for name, traj in trajs.items()]
+
+    from ..plots import save_drop_figures
+
+    written += save_drop_figures(list(trajs.values()), out, labels=list(trajs), sheet=sc.sheet)
+    if args.video:
+        written.append(write_video(sc, trajs, out / "compare.mp4", slowmo=args.slowmo,
+                                   quiet=args.quiet))
+    for path in written:
+        info(f"wrote {path}", args.quiet)
+    return 0

@@ -1,0 +1,162 @@
+"""The ellipsoid engine: a direct MuJoCo run, buoyancy by gravcomp, MuJoCo's own columns."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from sheetmj import load_scenario
+from sheetmj.engines import simulate
+from sheetmj.engines.ellipsoid import fluid_forces, projected_area, semi_axes, split_force
+from sheetmj.model import build_model
+
+RNG = np.random.default_rng(11)
+
+#: Scenarios the engine was not tuned on: other sheets, winds, steps, integrators.
+UNSEEN = {
+    "long sheet, side wind, euler": [
+        "sheet.width=0.3", "sheet.height=0.1", "sheet.thickness=0.002", "sheet.mass=0.02",
+        "environment.wind=[0.5, -1.0, 0.2]", "sim.dt=0.005", "initial.omega=[1, -3, 0.5]",
+        "initial.velocity=[0.2, 0, -0.5]",
+    ],
+    "playing card, still air, rk4, zyx": [
+        "sheet.width=0.089", "sheet.height=0.064", "sheet.thickness=0.0003",
+        "sheet.mass=0.0018", "environment.wind=[0, 0, 0]", "sim.dt=0.002",
+        "sim.euler_convention=\"zyx\"", "initial.euler_deg=[35, -20, 60]",
+        "initial.omega=[0, 5, 1]", "ellipsoid.fluidcoef=[0.6, 0.1, 1.2, 0.9, 0.5]",
+        "environment.air_density=1.1", "environment.air_viscosity=2e-5",
+    ],
+    "dense air, implicitfast, fixed duration": [
+        "environment.air_density=3.0", "sim.dt=0.004", "sim.stop=\"duration\"",
+        "sim.duration=0.6", "environment.wind=[-1, 2, 0]",
+        "ellipsoid.fluidcoef=[0.8, 0.3, 2.0, 1.5, 0.2]",
+    ],
+}
+INTEGRATOR = {"long sheet, side wind, euler": "euler", "playing card, still air, rk4, zyx": "rk4",
+              "dense air, implicitfast, fixed duration": "implicitfast"}
+
+
+def _quat(axis: str, angle: float) -> np.ndarray:
+    q = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(q, np.eye(3)["xyz".index(axis)], angle)
+    return q
+
+
+def _initial_quat(sc) -> np.ndarray:
+    """Report: Rz(yaw) Rx(roll) Ry(pitch); zyx: Rz Ry Rx; composed with MuJoCo's own quats."""
+    yaw, pitch, roll = (math.radians(a) for a in sc.initial.euler_deg)
+    order = ("z", "x", "y") if sc.sim.euler_convention == "report" else ("z", "y", "x")
+    angles = {"z": yaw, "y": pitch, "x": roll}
+    q = np.array([1.0, 0, 0, 0])
+    for axis in order:
+        out = np.zeros(4)
+        mujoco.mju_mulQuat(out, q, _quat(axis, angles[axis]))
+        q = out
+    return q
+
+
+def _direct_xml(sc, integrator: str) -> str:
+    s, e = sc.sheet, sc.environment
+    coef = " ".join(repr(c) for c in sc.ellipsoid.fluidcoef)
+    mjcf_integrator = {"euler": "Euler", "rk4": "RK4", "implicitfast": "implicitfast"}[integrator]
+    return f"""
+<mujoco>
+  <option timestep="{sc.sim.dt!r}" gravity="0 0 {-e.gravity!r}" density="{e.air_density!r}"
+          viscosity="{e.air_viscosity!r}" wind="{' '.join(repr(w) for w in e.wind)}"
+          integrator="{mjcf_integrator}">
+    <flag contact="disable"/>
+  </option>
+  <worldbody>
+    <body name="card" gravcomp="{e.air_density * s.width * s.height * s.thickness / s.mass!r}">
+      <freejoint/>
+      <geom type="box" size="{s.width / 2!r} {s.height / 2!r} {s.thickness / 2!r}"
+            mass="{s.mass!r}" fluidshape="ellipsoid" fluidcoef="{coef}"/>
+    </body>
+  </worldbody>
+</mujoco>"""
+
+
+def _direct_run(sc, integrator: str) -> np.ndarray:
+    m = mujoco.MjModel.from_xml_string(_direct_xml(sc, integrator))
+    d = mujoco.MjData(m)
+    d.qpos[:3], d.qpos[3:7] = sc.initial.position, _initial_quat(sc)
+    d.qvel[:3], d.qvel[3:6] = sc.initial.velocity, sc.initial.omega
+    rows = [d.qpos[:3].copy()]
+    for _ in range(int(math.floor(sc.sim.duration / sc.sim.dt + 1e-9))):
+        mujoco.mj_step(m, d)
+        rows.append(d.qpos[:3].copy())
+        if sc.sim.stop == "ground" and d.qpos[2] <= 0:
+            break
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("name", list(UNSEEN))
+def test_the_ellipsoid_engine_equals_a_direct_mujoco_run_built_here(name):
+    sc = load_scenario("report", UNSEEN[name])
+    traj = simulate(sc, engine="ellipsoid", integrator=INTEGRATOR[name])
+    direct = _direct_run(sc, INTEGRATOR[name])
+    assert len(traj) == len(direct) > 50
+    assert np.max(np.abs(traj.pos - direct)) < 1e-9
+
+
+@pytest.mark.parametrize("rho", [1.225, 300.0])
+def test_gravcomp_adds_the_reports_buoyancy_which_mujocos_fluid_model_does_not(rho):
+    sc = load_scenario("report", [f"environment.air_density={rho}", "environment.wind=[0,0,0]"])
+    m = build_model(sc, fluid="ellipsoid")
+    d = mujoco.MjData(m)
+    d.qpos[3:7] = _initial_quat(sc)  # at rest in still air: no fluid force at all
+    mujoco.mj_forward(m, d)
+    mass, g, vol = sc.sheet.mass, sc.environment.gravity, sc.sheet.volume
+    assert np.all(d.qfrc_fluid == 0)
+    np.testing.assert_allclose(mass * d.qacc[:3], [0, 0, -(mass - rho * vol) * g], rtol=1e-12,
+                               atol=1e-15)
+    m.body_gravcomp[:] = 0  # MuJoCo's own fluid model alone: the full weight
+    mujoco.mj_forward(m, d)
+    np.testing.assert_allclose(mass * d.qacc[:3], [0, 0, -mass * g], rtol=1e-12, atol=1e-15)
+
+
+def test_mujocos_blunt_drag_area_is_fluid_rsts_projection_lemma():
+    # blunt drag only, no viscosity: f = -rho A_proj |v| v, so A_proj = |f| / (rho |v|^2)
+    sc = load_scenario("report", ["ellipsoid.fluidcoef=[1, 0, 0, 0, 0]",
+                                  "environment.air_viscosity=0", "environment.wind=[0,0,0]",
+                                  "sheet.thickness=0.02"])  # fmt: skip
+    m = build_model(sc, fluid="ellipsoid")
+    quat = RNG.normal(size=(50, 4))
+    quat /= np.linalg.norm(quat, axis=-1, keepdims=True)
+    vel = RNG.normal(0, 2, (50, 3))
+    f = fluid_forces(m, np.zeros((50, 3)), quat, vel, np.zeros((50, 3)))
+    area = np.linalg.norm(f, axis=-1) / (sc.environment.air_density * np.sum(vel**2, -1))
+    R = np.array([np.reshape(_mat(q), (3, 3)) for q in quat])
+    v_body = np.einsum("nji,nj->ni", R, vel)
+    np.testing.assert_allclose(projected_area(semi_axes(sc), v_body), area, rtol=1e-10)
+    rx, ry, rz = semi_axes(sc)
+    np.testing.assert_allclose(projected_area((rx, ry, rz), [[0, 0, 3], [2, 0, 0], [0, 0, 0]]),
+                               [math.pi * rx * ry, math.pi * ry * rz, 0.0], rtol=1e-14)
+
+
+def _mat(q: np.ndarray) -> np.ndarray:
+    out = np.zeros(9)
+    mujoco.mju_quat2Mat(out, q)
+    return out
+
+
+def test_drag_is_the_force_against_v_rel_and_lift_the_rest():
+    v = np.array([[2.0, 0, 0], [2.0, 0, 0], [0, 0, 0]])
+    f = np.array([[-3.0, 4.0, 0], [1.0, 0, 0], [0, 0, 5.0]])
+    drag, lift = split_force(f, v)
+    np.testing.assert_allclose(drag, [3.0, -1.0, 0.0])
+    np.testing.assert_allclose(lift, [4.0, 0.0, 5.0])
+
+
+def test_the_ellipsoid_columns_are_mujocos_force_at_each_row(report_scenario):
+    traj = simulate(report_scenario, engine="ellipsoid")
+    m = build_model(report_scenario, fluid="ellipsoid")
+    f = fluid_forces(m, traj.pos, traj.quat, traj.vel, traj.omega)
+    np.testing.assert_allclose(np.hypot(traj["Drag"], traj["Lift"]), np.linalg.norm(f, axis=-1),
+                               rtol=1e-12)
+    rx, ry, _ = semi_axes(report_scenario)
+    assert np.all(traj["A_proj"] <= math.pi * rx * ry * (1 + 1e-12))
+    assert traj.meta["aero_columns"] == "mujoco"
