@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from . import __version__
@@ -54,6 +55,9 @@ def main(argv: list[str] | None = None) -> int:
     except SheetmjError as err:
         print(f"sheetmj {args.command}: error: {err}", file=sys.stderr)
         return err.exit_code
+    except BrokenPipeError:  # `sheetmj table | head`: the reader left, nothing to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except OSError as err:  # a folder that is a file, a full disk, no permission...
         where = f": {err.filename!r}" if err.filename else ""
         print(f"sheetmj {args.command}: error: {err.strerror or err}{where}", file=sys.stderr)
