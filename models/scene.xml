@@ -8,7 +8,8 @@
     <global offwidth="1920" offheight="1080"/>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1"/>
     <quality shadowsize="4096"/>
-    <map znear="0.01" zfar="50"/>
+    <!-- shadowclip: the sun's shadow map covers 3 x extent, so the floor far off stays clean -->
+    <map znear="0.01" zfar="50" shadowclip="3"/>
   </visual>
 
   <asset>

@@ -12,6 +12,8 @@ import os
 
 # Headless rendering by default (EGL: NVIDIA's on a GPU, Mesa's software EGL otherwise).
 # A user's own MUJOCO_GL wins. This must happen before mujoco is first imported.
+# _USER_MUJOCO_GL: the user's choice (None: sheetmj chose egl, and render may fall back to osmesa).
+_USER_MUJOCO_GL = os.environ.get("MUJOCO_GL")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from .engines import INTEGRATORS, simulate  # noqa: E402

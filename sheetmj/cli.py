@@ -20,7 +20,7 @@ from .errors import SheetmjError
 
 #: Subcommand modules under sheetmj.commands, in --help order. Each defines NAME, HELP,
 #: add_arguments(parser) and run(args) -> int.
-COMMANDS = ("drop", "table", "check", "plot", "compare", "polars", "fit-ellipsoid")
+COMMANDS = ("drop", "sweep", "table", "check", "plot", "render", "compare", "polars", "fit-ellipsoid")
 
 
 def build_parser() -> argparse.ArgumentParser:

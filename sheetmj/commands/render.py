@@ -1,0 +1,79 @@
+"""``sheetmj render``: an MP4 of one drop, drawn offscreen by MuJoCo.
+
+    sheetmj render report --size 640x480 --slowmo 2 --out out/drop.mp4
+    sheetmj render --csv out/trajectory.csv --view closeup
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..engines import check_engine, simulate
+from ..render import check_options, frame_times, parse_size, render_video
+from ..scenario import load_scenario
+from ..trajectory import Trajectory
+from .common import add_engine_args, add_scenario_args, info
+
+NAME = "render"
+HELP = "simulate one drop (or read a trajectory CSV) and write it as an MP4"
+DESCRIPTION = """\
+Simulate one drop and write it as an H.264 (yuv420p) MP4, rendered offscreen by MuJoCo:
+no display and no GPU needed. Any engine's trajectory is drawn by setting its recorded pose
+into the scene, sampled every 1/(fps*slowmo) s of simulated time (positions interpolated
+linearly, orientations by slerp); the video ends at the drop's last row.
+
+Views: overall (a fixed camera fitted to the whole path, with the trail of the sheet's
+centre), closeup (a camera tracking the sheet, a velocity arrow of length |v| x 0.05 s and
+the time and height), both (the two side by side: the frame is twice --size wide).
+
+--csv renders an existing trajectory instead of simulating; the sheet's size then comes
+from SCENARIO, else from the scenario.toml beside the CSV, else the report preset.
+
+OpenGL: MUJOCO_GL=egl unless you set MUJOCO_GL (EGL: NVIDIA's on a GPU, Mesa's software
+EGL otherwise), falling back to osmesa when EGL cannot start.
+
+Exit status: 0 done, 2 bad input or no OpenGL context, 3 the simulation diverged."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """SCENARIO, --set, --engine, --integrator, --csv, --out, --fps, --size, --slowmo, --view."""
+    add_scenario_args(p)
+    p.set_defaults(scenario=None)  # None: report, or with --csv the scenario.toml beside it
+    add_engine_args(p)
+    p.add_argument("--csv", default=None, metavar="TRAJ.csv",
+                   help="render this trajectory CSV instead of simulating")
+    p.add_argument("--out", default="out/drop.mp4", metavar="FILE.mp4",
+                   help="output video; default: out/drop.mp4")
+    p.add_argument("--fps", type=float, default=30.0, help="video frames per second; default: 30")
+    p.add_argument("--size", default="1280x720", metavar="WxH",
+                   help="pixels of one view (even numbers, at most 1920x1080); default: 1280x720")
+    p.add_argument("--slowmo", type=float, default=1.0,
+                   help="video seconds per simulated second; default: 1")
+    p.add_argument("--view", default="both", metavar="VIEW",
+                   help="overall, closeup or both (side by side); default: both")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def _scenario_name(args: argparse.Namespace) -> str:
+    if args.scenario is not None:
+        return args.scenario
+    beside = Path(args.csv).parent / "scenario.toml" if args.csv else None
+    return str(beside) if beside is not None and beside.is_file() else "report"
+
+
+def run(args: argparse.Namespace) -> int:
+    """Check the options, simulate (or read the CSV), render, print the path and frames."""
+    size = check_options(parse_size(args.size), args.fps, args.slowmo, args.view, video=True)
+    sc = load_scenario(_scenario_name(args), args.overrides)
+    if args.csv:
+        traj = Trajectory.from_csv(args.csv)
+    else:
+        check_engine(args.engine, args.integrator)
+        info(f"simulating {sc.name} with {args.engine}", args.quiet)
+        traj = simulate(sc, engine=args.engine, integrator=args.integrator)
+    frames = len(frame_times(float(traj.t[-1]), args.fps, args.slowmo))
+    path = render_video(sc, traj, args.out, fps=args.fps, size=size, slowmo=args.slowmo,
+                        view=args.view, quiet=args.quiet)
+    print(f"wrote {path} ({frames} frames, {frames / args.fps:.2f} s at {args.fps:g} fps)")
+    return 0

@@ -1,0 +1,254 @@
+"""sheetmj.render and sheetmj render: headless frames and MP4s (tiny sizes: software GL)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import imageio_ffmpeg
+import mujoco
+import numpy as np
+import pytest
+
+from sheetmj import load_scenario, simulate
+from sheetmj.cli import main
+from sheetmj.engines import INTEGRATORS
+from sheetmj.render import (
+    ARROW_RGBA,
+    ARROW_SECONDS,
+    TRAIL_RGBA,
+    SheetScene,
+    frame_times,
+    render_frames,
+    render_video,
+    sample,
+)
+from sheetmj.rotations import slerp
+
+SIZE = (96, 64)  # one view [px]
+
+
+@pytest.fixture(scope="module")
+def report_traj(report_scenario):
+    return simulate(report_scenario, engine="report")
+
+
+@pytest.fixture(scope="module")
+def both_frames(report_scenario, report_traj):
+    """Every view of a 5 frame-per-second clip, rendered once for several tests."""
+    return {view: render_frames(report_scenario, report_traj, fps=5, size=SIZE, view=view)
+            for view in ("overall", "closeup", "both")}  # fmt: skip
+
+
+def decode(path):
+    """(metadata, frames) through imageio-ffmpeg, independent of our writer."""
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    w, h = meta["size"]
+    return meta, np.stack([np.frombuffer(b, np.uint8).reshape(h, w, 3) for b in reader])
+
+
+def orange_fraction(frames):
+    """Fraction of pixels in the sheet's orange (sheet.xml: 0.95 0.45 0.1 / 0.85 0.3 0.05),
+    lit or shaded: red well above green and far above blue. The floor is grey, the sky,
+    the trail blue, the arrow green."""
+    f = frames.astype(int)
+    r, g, b = f[..., 0], f[..., 1], f[..., 2]
+    return float(np.mean((r > 80) & (r > 1.4 * g) & (r > 2.5 * b)))
+
+
+# ---------------------------------------------------------------------- sampling
+
+
+def test_frame_times_are_one_over_fps_slowmo_apart_and_end_at_the_last_row():
+    t = frame_times(0.705, fps=30, slowmo=2)
+    assert t[0] == 0 and t[-1] == 0.705
+    np.testing.assert_allclose(np.diff(t[:-1]), 1 / 60, rtol=1e-12)
+    assert 0 < t[-1] - t[-2] <= 1 / 60
+    assert len(t) == 44  # 0 .. 42/60, then 0.705
+    assert len(frame_times(0.7, fps=30, slowmo=2)) == 43  # 0.7 is itself a frame time
+    assert list(frame_times(0.0, 30)) == [0.0]
+
+
+def test_sample_returns_the_rows_at_their_times_and_slerps_between(report_traj):
+    traj = report_traj
+    pos, vel, quat = sample(traj, traj.t)
+    np.testing.assert_allclose(pos, traj.pos, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(vel, traj.vel, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(np.abs(np.sum(quat * traj.quat, -1)), 1, atol=1e-12)
+    k = 30
+    mid = (traj.t[k] + traj.t[k + 1]) / 2
+    pos, vel, quat = sample(traj, np.array([mid]))
+    np.testing.assert_allclose(pos[0], (traj.pos[k] + traj.pos[k + 1]) / 2, atol=1e-15)
+    np.testing.assert_allclose(quat[0], slerp(traj.quat[k], traj.quat[k + 1], 0.5), atol=1e-15)
+    assert abs(np.linalg.norm(quat[0]) - 1) < 1e-12
+
+
+# ---------------------------------------------------------------------- frames
+
+
+def test_frames_have_one_per_frame_time_and_both_is_the_two_views_side_by_side(
+        both_frames, report_traj):  # fmt: skip
+    n = len(frame_times(report_traj.t[-1], 5))
+    w, h = SIZE
+    assert both_frames["overall"].shape == both_frames["closeup"].shape == (n, h, w, 3)
+    assert both_frames["both"].shape == (n, h, 2 * w, 3)
+    assert both_frames["both"].dtype == np.uint8
+    # rendering is deterministic: the halves are the single views, pixel for pixel
+    np.testing.assert_array_equal(both_frames["both"][:, :, :w], both_frames["overall"])
+    np.testing.assert_array_equal(both_frames["both"][:, :, w:], both_frames["closeup"])
+
+
+def test_consecutive_frames_differ_and_the_sheet_is_orange_in_every_closeup(both_frames):
+    for view in ("overall", "closeup"):
+        frames = both_frames[view].astype(int)
+        assert np.all(np.abs(np.diff(frames, axis=0)).max(axis=(1, 2, 3)) > 30), view
+    # in every frame, though little of it when the sheet is seen edge-on
+    assert min(orange_fraction(f) for f in both_frames["closeup"]) > 0
+    assert orange_fraction(both_frames["closeup"]) > 0.01
+    assert orange_fraction(both_frames["overall"]) > 0  # small and far, but there
+
+
+def test_trail_and_arrow_are_scene_geoms_drawn_by_the_renderer(report_scenario, report_traj):
+    traj = report_traj
+    with SheetScene(report_scenario, traj, *SIZE) as scene:
+        k = 40
+        pos, vel = traj.pos[k], traj.vel[k]
+        scene.set_pose(pos, traj.quat[k])
+        scene.draw_overall(traj.t[k], pos)
+        s = scene.renderer.scene
+        trail = [g for g in s.geoms[: s.ngeom] if g.type == mujoco.mjtGeom.mjGEOM_CAPSULE
+                 and np.allclose(g.rgba, TRAIL_RGBA)]  # fmt: skip
+        assert len(trail) == k  # one segment per row passed (the last one ends at the sheet)
+        scene.draw_closeup(pos, vel)
+        arrows = [g for g in s.geoms[: s.ngeom] if g.type == mujoco.mjtGeom.mjGEOM_ARROW]
+        assert len(arrows) == 1 and np.allclose(arrows[0].rgba, ARROW_RGBA)
+        assert arrows[0].size[2] == pytest.approx(np.linalg.norm(vel) * ARROW_SECONDS, rel=1e-6)
+        np.testing.assert_allclose(arrows[0].pos, pos, atol=1e-6)
+
+
+@pytest.mark.parametrize("engine", list(INTEGRATORS))
+def test_every_engines_trajectory_renders(report_scenario, engine):
+    traj = simulate(report_scenario, engine=engine)
+    frames = render_frames(report_scenario, traj, fps=4, size=(64, 48), view="closeup")
+    assert frames.shape == (len(frame_times(traj.t[-1], 4)), 48, 64, 3)
+    assert min(orange_fraction(f) for f in frames) > 0 and orange_fraction(frames) > 0.01
+
+
+def test_the_renderer_is_closed_even_when_a_frame_fails(report_scenario, report_traj, monkeypatch):
+    closed = []
+    monkeypatch.setattr(SheetScene, "close", lambda self: closed.append(self.renderer.close()))
+    monkeypatch.setattr(SheetScene, "frame", lambda self, t, view: 1 / 0)
+    with pytest.raises(ZeroDivisionError):
+        render_frames(report_scenario, report_traj, size=(32, 32))
+    assert closed == [None]
+
+
+# ---------------------------------------------------------------------- video
+
+
+def test_a_short_clip_decodes_as_h264_yuv420p_with_the_right_frame_count_and_size(
+        tmp_path, report_scenario, report_traj):  # fmt: skip
+    path = render_video(report_scenario, report_traj, tmp_path / "clip.mp4", fps=10,
+                        size=(160, 120), view="both", quiet=True)
+    meta, frames = decode(path)
+    assert meta["codec"] == "h264" and meta["pix_fmt"].startswith("yuv420p")
+    assert frames.shape == (len(frame_times(report_traj.t[-1], 10)), 120, 320, 3)
+    assert np.all(np.abs(np.diff(frames.astype(int), axis=0)).max(axis=(1, 2, 3)) > 30)
+    assert orange_fraction(frames[:, :, 160:]) > 0.01
+    assert [p.name for p in tmp_path.iterdir()] == ["clip.mp4"]  # no temporary left
+
+
+def test_render_command_writes_the_mp4_and_prints_the_frames(tmp_path, capsys):
+    out = tmp_path / "v" / "drop.mp4"
+    assert main(["render", "report", "--engine", "rigid", "--size", "64x48", "--fps", "6",
+                 "--slowmo", "2", "--view", "overall", "--out", str(out), "--quiet"]) == 0
+    _, frames = decode(out)
+    assert frames.shape[1:] == (48, 64, 3)
+    assert f"wrote {out} ({len(frames)} frames" in capsys.readouterr().out
+
+
+def test_render_csv_takes_the_sheet_from_the_scenario_beside_it(tmp_path, capsys):
+    sc = load_scenario("report", ["sheet.width=0.3"])
+    traj = simulate(sc, engine="report")
+    traj.to_csv(tmp_path / "trajectory.csv")
+    (tmp_path / "scenario.toml").write_text(sc.to_toml())
+    out = tmp_path / "csv.mp4"
+    assert main(["render", "--csv", str(tmp_path / "trajectory.csv"), "--size", "64x48",
+                 "--fps", "4", "--view", "closeup", "--out", str(out), "--quiet"]) == 0
+    _, frames = decode(out)
+    assert len(frames) == len(frame_times(traj.t[-1], 4))
+
+
+@pytest.mark.parametrize("args, flag", [
+    (["--size", "4000x3000"], "--size"), (["--size", "641x480"], "--size"),
+    (["--size", "big"], "--size"), (["--size", "0x10"], "--size"), (["--fps", "0"], "--fps"),
+    (["--slowmo", "-1"], "--slowmo"), (["--view", "top"], "--view"),
+])  # fmt: skip
+def test_bad_options_exit_2_with_one_line_and_no_file(tmp_path, capsys, args, flag):
+    out = tmp_path / "bad.mp4"
+    assert main(["render", "--engine", "report", "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and flag in err and args[1] in err
+    assert not out.exists() and not list(tmp_path.iterdir())
+
+
+# ---------------------------------------------------------------------- OpenGL
+
+
+def _render_without_egl(tmp_path, **env):
+    """sheetmj render in a child whose EGL finds no driver (glvnd reads no vendor file)."""
+    child = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    child.update(__EGL_VENDOR_LIBRARY_DIRS=str(tmp_path / "none"), **env)
+    out = tmp_path / "egl.mp4"
+    proc = subprocess.run(
+        [sys.executable, "-m", "sheetmj", "render", "--engine", "report", "--size", "32x32",
+         "--fps", "2", "--out", str(out), "--quiet"],
+        env=child, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    return proc, out
+
+
+def test_without_egl_it_falls_back_to_osmesa_or_says_what_to_install(tmp_path):
+    proc, out = _render_without_egl(tmp_path)
+    if proc.returncode == 0:  # OSMesa was there (or this EGL needs no glvnd vendor files)
+        assert out.exists()
+        return
+    assert proc.returncode == 2, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert "libegl1" in proc.stderr and "libosmesa6" in proc.stderr and "osmesa:" in proc.stderr
+    assert not out.exists()
+
+
+def test_a_users_own_mujoco_gl_is_respected(tmp_path):
+    proc, out = _render_without_egl(tmp_path, MUJOCO_GL="egl")
+    if proc.returncode == 0:
+        pytest.skip("EGL works here even without glvnd's vendor files")
+    assert proc.returncode == 2 and "MUJOCO_GL=egl" in proc.stderr
+    assert "osmesa:" not in proc.stderr  # no fallback behind the user's back
+    assert len(proc.stderr.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_mujoco_imported_before_sheetmj_still_renders_headless(tmp_path):
+    """mujoco then picked GLFW (MUJOCO_GL unset); sheetmj borrows EGL/OSMesa instead."""
+    code = ("import mujoco, sheetmj\nfrom sheetmj.render import render_frames\n"
+            "sc = sheetmj.load_scenario('report')\n"
+            "f = render_frames(sc, sheetmj.simulate(sc, engine='report'), fps=2, size=(32, 24))\n"
+            "print(f.shape)")  # fmt: skip
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().endswith(", 24, 64, 3)")
+
+
+def test_bench_render_section_prints_both_rates_and_their_ratio(capsys):
+    import runpy
+    from pathlib import Path
+
+    bench = runpy.run_path(str(Path(__file__).parents[1] / "scripts" / "bench.py"))
+    assert "render" in bench["SECTIONS"]
+    bench["bench_render"](frames=2, size=(32, 24))
+    out = capsys.readouterr().out
+    assert out.count("ratio") == 3 and "bare mujoco.Renderer" in out
