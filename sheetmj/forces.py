@@ -30,8 +30,113 @@ Array = NDArray[np.float64]
 EPS = 1e-6
 
 
-def _dot(a: Array, b: Array) -> Array:
-    return np.sum(a * b, axis=-1)
+#: The scalar kernels below, in dependency order: :mod:`sheetmj.native` compiles these very
+#: functions into its C callback (numba's ``register_jitable``), so they use only arithmetic,
+#: ``np.sqrt`` and ``np.abs``, which numpy broadcasts over arrays and numba compiles for
+#: scalars. The public functions further down are their vectorised (..., 3) faces.
+KERNELS: list = []
+
+
+def _kernel(fn):
+    KERNELS.append(fn)
+    return fn
+
+
+# --------------------------------------------------------------------------- kernels
+# Vectors travel as components (x, y, z); every formula appears here once.
+
+
+@_kernel
+def _norm(x, y, z):
+    return np.sqrt(x * x + y * y + z * z)
+
+
+@_kernel
+def _cross(ax, ay, az, bx, by, bz):
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@_kernel
+def _speed(vx, vy, vz):
+    return _norm(vx, vy, vz) + EPS
+
+
+@_kernel
+def _area(nx, ny, nz, vx, vy, vz, width, height):
+    cos = (nx * vx + ny * vy + nz * vz) / _speed(vx, vy, vz)
+    return width * height * np.abs(cos)
+
+
+@_kernel
+def _drag(vx, vy, vz, area, rho, cd):
+    scale = -0.5 * rho * cd * area * _speed(vx, vy, vz)
+    return scale * vx, scale * vy, scale * vz
+
+
+@_kernel
+def _lift_direction(vx, vy, vz, nx, ny, nz):
+    cx, cy, cz = _cross(vx, vy, vz, nx, ny, nz)
+    rx, ry, rz = _cross(cx, cy, cz, vx, vy, vz)
+    den = _norm(rx, ry, rz) + EPS
+    return rx / den, ry / den, rz / den
+
+
+@_kernel
+def _lift(vx, vy, vz, nx, ny, nz, area, rho, cl):
+    speed = _speed(vx, vy, vz)
+    scale = 0.5 * rho * cl * area * (speed * speed)
+    lx, ly, lz = _lift_direction(vx, vy, vz, nx, ny, nz)
+    return scale * lx, scale * ly, scale * lz
+
+
+@_kernel
+def _buoyancy(rho, volume, gravity):
+    return rho * volume * gravity
+
+
+@_kernel
+def _torque(nx, ny, nz, fx, fy, fz, offset):
+    return _cross(offset * nx, offset * ny, offset * nz, fx, fy, fz)
+
+
+@_kernel
+def _loads(nx, ny, nz, ux, uy, uz, width, height, thickness, rho, gravity, cd, cl, offset,
+           wx, wy, wz):
+    """The whole model: area, drag (3), lift (3), buoyancy (z) and lift torque (3)."""
+    vx, vy, vz = ux - wx, uy - wy, uz - wz
+    area = _area(nx, ny, nz, vx, vy, vz, width, height)
+    dx, dy, dz = _drag(vx, vy, vz, area, rho, cd)
+    lx, ly, lz = _lift(vx, vy, vz, nx, ny, nz, area, rho, cl)
+    up = _buoyancy(rho, width * height * thickness, gravity)
+    tx, ty, tz = _torque(nx, ny, nz, lx, ly, lz, offset)
+    return area, dx, dy, dz, lx, ly, lz, up, tx, ty, tz
+
+
+@_kernel
+def passive_loads(nx, ny, nz, ux, uy, uz, width, height, thickness, rho, gravity, cd, cl,
+                  offset, wx, wy, wz):
+    """Drag + lift + buoyancy [N] and the lift torque [N m]: 6 components, world frame.
+
+    What a passive-force callback applies at the centre: normal n, centre velocity u [m/s],
+    the parameters in :data:`sheetmj.model.AERO_LAYOUT` order, wind w [m/s].
+    """
+    _, dx, dy, dz, lx, ly, lz, up, tx, ty, tz = _loads(
+        nx, ny, nz, ux, uy, uz, width, height, thickness, rho, gravity, cd, cl, offset,
+        wx, wy, wz)  # fmt: skip
+    return dx + lx, dy + ly, dz + lz + up, tx, ty, tz
+
+
+# --------------------------------------------------------------------------- vectorised
+
+
+def _xyz(a: ArrayLike) -> tuple[Array, Array, Array]:
+    a = np.asarray(a, dtype=float)
+    return a[..., 0], a[..., 1], a[..., 2]
+
+
+def _stack(x: ArrayLike, y: ArrayLike, z: ArrayLike) -> Array:
+    x, y, z = np.broadcast_arrays(*(np.asarray(c, dtype=float) for c in (x, y, z)))
+    return np.stack([x, y, z], axis=-1)
 
 
 def relative_velocity(vel: ArrayLike, wind: ArrayLike) -> Array:
@@ -41,42 +146,35 @@ def relative_velocity(vel: ArrayLike, wind: ArrayLike) -> Array:
 
 def regularized_speed(v_rel: ArrayLike) -> Array:
     """v_mag = |v_rel| + 1e-6 [m/s] (the report's regularised speed)."""
-    return np.linalg.norm(v_rel, axis=-1) + EPS
+    return _speed(*_xyz(v_rel))
 
 
 def projected_area(normal: ArrayLike, v_rel: ArrayLike, width: ArrayLike, height: ArrayLike) -> Array:
     """A = w h |n . v_rel / v_mag| [m^2]: the face area seen by the relative wind."""
-    v_rel = np.asarray(v_rel, dtype=float)
-    cos = _dot(np.asarray(normal, dtype=float), v_rel) / regularized_speed(v_rel)
-    return np.asarray(width) * np.asarray(height) * np.abs(cos)
+    return _area(*_xyz(normal), *_xyz(v_rel), np.asarray(width), np.asarray(height))
 
 
 def drag_force(v_rel: ArrayLike, area: ArrayLike, rho: ArrayLike, cd: ArrayLike) -> Array:
     """F_d = -1/2 rho cd A v_mag v_rel [N], opposite to the relative velocity."""
-    v_rel = np.asarray(v_rel, dtype=float)
-    scale = -0.5 * np.asarray(rho) * np.asarray(cd) * np.asarray(area) * regularized_speed(v_rel)
-    return scale[..., None] * v_rel
+    return _stack(*_drag(*_xyz(v_rel), np.asarray(area), np.asarray(rho), np.asarray(cd)))
 
 
 def lift_direction(v_rel: ArrayLike, normal: ArrayLike) -> Array:
     """l = ((v_rel x n) x v_rel) / (|.| + 1e-6): unit-ish, perpendicular to v_rel, in its plane with n."""
-    v_rel = np.asarray(v_rel, dtype=float)
-    raw = np.cross(np.cross(v_rel, np.asarray(normal, dtype=float)), v_rel)
-    return raw / (np.linalg.norm(raw, axis=-1, keepdims=True) + EPS)
+    return _stack(*_lift_direction(*_xyz(v_rel), *_xyz(normal)))
 
 
 def lift_force(
     v_rel: ArrayLike, normal: ArrayLike, area: ArrayLike, rho: ArrayLike, cl: ArrayLike
 ) -> Array:
     """F_l = 1/2 rho cl A v_mag^2 l [N], along :func:`lift_direction` (same A as the drag)."""
-    v_rel = np.asarray(v_rel, dtype=float)
-    scale = 0.5 * np.asarray(rho) * np.asarray(cl) * np.asarray(area) * regularized_speed(v_rel) ** 2
-    return scale[..., None] * lift_direction(v_rel, normal)
+    return _stack(*_lift(*_xyz(v_rel), *_xyz(normal), np.asarray(area), np.asarray(rho),
+                         np.asarray(cl)))
 
 
 def buoyancy_force(rho: ArrayLike, volume: ArrayLike, gravity: ArrayLike) -> Array:
     """F_b = (0, 0, rho V g) [N]: the weight of the displaced air, upward."""
-    up = np.asarray(rho) * np.asarray(volume) * np.asarray(gravity)
+    up = _buoyancy(np.asarray(rho), np.asarray(volume), np.asarray(gravity))
     zero = np.zeros_like(up, dtype=float)
     return np.stack([zero, zero, up], axis=-1).astype(float)
 
@@ -90,8 +188,7 @@ def gravity_force(mass: ArrayLike, gravity: ArrayLike) -> Array:
 
 def lift_torque(normal: ArrayLike, lift: ArrayLike, offset: ArrayLike) -> Array:
     """tau = r x F_l with r = offset n [N m], world frame: the lift acts off-centre along the normal."""
-    r = np.asarray(offset)[..., None] * np.asarray(normal, dtype=float)
-    return np.cross(r, np.asarray(lift, dtype=float))
+    return _stack(*_torque(*_xyz(normal), *_xyz(lift), np.asarray(offset)))
 
 
 def reynolds_number(v_rel: ArrayLike, rho: ArrayLike, length: ArrayLike, mu: ArrayLike) -> Array:
@@ -135,6 +232,10 @@ class AeroParams:
         return np.asarray(self.width) * np.asarray(self.height) * np.asarray(self.thickness)
 
 
+#: The scalar fields of AeroParams in the order :func:`_loads` takes them.
+_SCALARS = ("width", "height", "thickness", "rho", "gravity", "cd", "cl", "offset")
+
+
 @dataclass(frozen=True)
 class AeroLoads:
     """The model evaluated at one state (or a batch): every force in N, world frame."""
@@ -156,10 +257,10 @@ class AeroLoads:
 def aero_loads(normal: ArrayLike, vel: ArrayLike, p: AeroParams) -> AeroLoads:
     """Evaluate the whole model: the sheet's unit normal n = R[:, 2] and centre velocity [m/s]."""
     v_rel = relative_velocity(vel, p.wind)
-    area = projected_area(normal, v_rel, p.width, p.height)
-    drag = drag_force(v_rel, area, p.rho, p.cd)
-    lift = lift_force(v_rel, normal, area, p.rho, p.cl)
-    buoy = np.broadcast_to(buoyancy_force(p.rho, p.volume, p.gravity), drag.shape)
-    torque = lift_torque(normal, lift, p.offset)
+    area, dx, dy, dz, lx, ly, lz, up, tx, ty, tz = _loads(
+        *_xyz(normal), *_xyz(vel), *(np.asarray(getattr(p, k)) for k in _SCALARS), *_xyz(p.wind))
+    drag, lift, torque = _stack(dx, dy, dz), _stack(lx, ly, lz), _stack(tx, ty, tz)
+    zero = np.zeros_like(up, dtype=float)
+    buoy = np.broadcast_to(np.stack([zero, zero, up], axis=-1), drag.shape)
     reynolds = reynolds_number(v_rel, p.rho, p.width, p.mu)
-    return AeroLoads(v_rel, area, drag, lift, buoy, torque, reynolds)
+    return AeroLoads(v_rel, np.asarray(area, dtype=float), drag, lift, buoy, torque, reynolds)
