@@ -68,6 +68,79 @@ def bench_render(frames: int = 30, size: tuple[int, int] = (640, 480)) -> None:
 SECTIONS["render"] = bench_render
 
 
+def bench_sweep(sizes: tuple[int, ...] = (1000, 10000), dt: float = 0.001) -> None:
+    """ns per sim-step of ``sheetmj sweep``: the report's aerodynamics vs MuJoCo's ellipsoid.
+
+    Same scenario (report, randomised by its [sweep] table), N, seed, threads (one per CPU)
+    and dt, in one process after a warm-up; sim-steps are the drops' own steps to their
+    landing row. Files are not written (``sheetmj sweep`` adds a second or so for them).
+    """
+    import os
+    import time
+
+    import numpy as np
+
+    from sheetmj import load_scenario, sweep
+
+    sc = load_scenario("report", [f"sim.dt={dt}"])
+    sweep(sc, 4, engine="mujoco")  # warm-up: numba's cache, first Batch
+    threads = os.cpu_count() or 1
+    print(f"sweep, report preset, dt {dt} s, {threads} threads")
+    for n in sizes:
+        ns = {}
+        for engine in ("mujoco", "ellipsoid"):
+            start = time.perf_counter()
+            res = sweep(sc, n, seed=0, engine=engine, threads=threads)
+            wall = time.perf_counter() - start
+            steps = float(np.sum(np.round(res.touchdown_time / dt)))
+            ns[engine] = wall / steps * 1e9
+            print(f"  N {n:6d}  {engine:9s} {wall:7.2f} s  {steps:11.0f} sim-steps  "
+                  f"{ns[engine]:7.1f} ns/sim-step")
+        print(f"  N {n:6d}  ratio report / ellipsoid {ns['mujoco'] / ns['ellipsoid']:.2f} "
+              "(per sim-step)")
+
+
+def bench_callback(steps: int = 5000) -> None:
+    """Single-drop us/step: each passive callback kind vs the ellipsoid model vs no fluid.
+
+    A plain mj_step loop on one MjData (the loop's own cost is in every line: compare the
+    differences), report preset at dt 0.001 s.
+    """
+    import time
+
+    import mujoco
+
+    from sheetmj import load_scenario
+    from sheetmj.callback import installed, report_passive
+    from sheetmj.model import build_model, set_initial_state
+    from sheetmj.native import native_passive
+
+    sc = load_scenario("report", ["sim.dt=0.001"])
+    cases = (("python callback", "report", report_passive, steps // 10),
+             ("native callback", "report", native_passive(), steps),
+             ("ellipsoid (MuJoCo)", "ellipsoid", None, steps),
+             ("no fluid", "none", None, steps))  # fmt: skip
+    us = {}
+    for name, fluid, callback, n in cases:
+        m = build_model(sc, "euler", fluid=fluid)
+        d = mujoco.MjData(m)
+        set_initial_state(m, d, sc)
+        with installed(callback):
+            mujoco.mj_step(m, d)
+            start = time.perf_counter()
+            for _ in range(n):
+                mujoco.mj_step(m, d)
+            us[name] = (time.perf_counter() - start) / n * 1e6
+    base = us["ellipsoid (MuJoCo)"]
+    print("one drop, report preset, euler, dt 0.001 s, Python loop of mj_step")
+    for name, value in us.items():
+        print(f"  {name:20s} {value:8.2f} us/step   ratio to ellipsoid {value / base:6.2f}")
+
+
+SECTIONS["sweep"] = bench_sweep
+SECTIONS["callback"] = bench_callback
+
+
 def main(argv: list[str]) -> int:
     """Run the named sections (all by default)."""
     names = argv or list(SECTIONS)

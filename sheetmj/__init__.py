@@ -4,6 +4,8 @@
     sc = sheetmj.load_scenario("report", ["sim.dt=0.005"])
     traj = sheetmj.simulate(sc, engine="report")
     traj.to_csv("out/trajectory.csv")
+    res = sheetmj.sweep(sc, n=1000, seed=1)        # randomized drops: res.x, res.y, ...
+    sheetmj.save_drop_figures([traj], "out")       # plots, render_video: imported on use
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from .engines import INTEGRATORS, simulate  # noqa: E402
 from .errors import DivergenceError, RenderError, ScenarioError, SheetmjError  # noqa: E402
 from .scenario import Scenario, load_scenario, preset_names  # noqa: E402
+from .sweep import Landings, sweep  # noqa: E402  (sheetmj.sweep is the function)
 from .trajectory import Trajectory  # noqa: E402
 
 __version__ = "0.1.0"
@@ -33,4 +36,25 @@ __all__ = [
     "load_scenario",
     "preset_names",
     "simulate",
+    "sweep",
+    "Landings",
 ]
+
+#: Entry points of the modules that pull in matplotlib or OpenGL, imported on first use.
+_LAZY = {
+    "save_drop_figures": "plots",
+    "figure_quantities": "plots",
+    "render_video": "render",
+    "render_frames": "render",
+    "run_engines": "compare",
+    "compare_rows": "compare",
+}
+
+
+def __getattr__(name: str):
+    """``sheetmj.render_video`` and the like: import their module when first asked for."""
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module 'sheetmj' has no attribute {name!r}")

@@ -1,0 +1,94 @@
+"""``sheetmj sweep``: N randomized drops on mujoco.batch threads, landings and their spread."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..errors import UsageError
+from .common import add_scenario_args, scenario_from_args
+
+NAME = "sweep"
+HELP = "run N randomized drops and write DIR/landings.csv, summary.md and figures"
+DESCRIPTION = """\
+Run N drops of the scenario, each with its inputs drawn uniformly from the scenario's
+[sweep] ranges (the report preset randomises initial.euler_deg over [-180, 180] and
+initial.omega over [-3, 3] per component), on mujoco.batch threads. Same seed, same
+drops, whatever --threads. Engines: mujoco (the report's aerodynamics as a native
+mjcb_passive) or ellipsoid (MuJoCo's own fluid model).
+
+Writes DIR/landings.csv (drop, touchdown_time, x, y, flips, landed, then every randomised
+input as key.0..key.2, full precision: `sheetmj drop DIR/scenario.toml --set KEY=[...]`
+reproduces a row exactly), DIR/summary.md, DIR/landing_scatter.png,
+DIR/touchdown_histogram.png, DIR/scenario.toml and DIR/sweep.json. Results are saved
+chunk by chunk (DIR/chunks/); --resume DIR finishes an interrupted sweep without redoing
+finished chunks. A sweep never leaves a truncated landings.csv.
+
+Exit status: 0 done, 2 bad input, 130 interrupted (resume it with --resume DIR)."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """SCENARIO, --set, --n, --seed, --engine, --integrator, --threads, --chunk, --out, --resume."""
+    add_scenario_args(p)
+    p.add_argument("--n", type=int, default=None, metavar="N", help="number of drops (default 1000)")
+    p.add_argument("--seed", type=int, default=None, metavar="S", help="random seed (default 0)")
+    p.add_argument("--engine", default=None, choices=("mujoco", "ellipsoid"),
+                   help="mujoco (the report's aerodynamics; default) or ellipsoid")
+    p.add_argument("--integrator", default=None, metavar="NAME",
+                   help="MuJoCo integrator: euler (default), rk4, implicitfast")
+    p.add_argument("--threads", type=int, default=None, metavar="T",
+                   help="Batch threads (default: one per CPU); results do not depend on it")
+    p.add_argument("--chunk", type=int, default=None, metavar="K",
+                   help="drops per saved chunk (default 1000)")
+    p.add_argument("--out", default=None, metavar="DIR", help="output folder; default: sweep")
+    p.add_argument("--resume", default=None, metavar="DIR",
+                   help="finish the sweep in DIR with the scenario and settings it started with")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary lines")
+
+
+def _settings(args: argparse.Namespace):
+    """Scenario, settings and folder from the arguments (or from DIR with --resume)."""
+    from ..sweep import SweepSettings, load_resume
+
+    given = {k: getattr(args, k) for k in ("n", "seed", "engine", "integrator", "chunk")
+             if getattr(args, k) is not None}  # fmt: skip
+    if args.threads is not None and args.threads < 0:
+        raise UsageError(f"--threads must be >= 0 (0: one per CPU), got {args.threads}")
+    if args.resume is None:
+        defaults = {"n": 1000, "seed": 0, "engine": "mujoco", "chunk": 1000}
+        return scenario_from_args(args), SweepSettings(**{**defaults, **given}), args.out or "sweep"
+    if args.out is not None and args.out != args.resume:
+        raise UsageError(f"--resume {args.resume} writes to that folder; drop --out {args.out}")
+    if args.overrides or args.scenario != "report":
+        raise UsageError("--resume takes the scenario from DIR/scenario.toml; drop SCENARIO and --set")
+    sc, settings = load_resume(args.resume)
+    for key, value in given.items():
+        if getattr(settings, key) != value:
+            raise UsageError(f"{args.resume} was started with --{key} {getattr(settings, key)}, "
+                             f"got --{key} {value}; drop it to resume")
+    return sc, settings, args.resume
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run or finish the sweep, write its files, print the summary lines."""
+    from ..sweep import run_sweep
+
+    sc, settings, out = _settings(args)
+    try:
+        res = run_sweep(sc, settings, threads=args.threads, out=out,
+                        resume=args.resume is not None, quiet=args.quiet)
+    except KeyboardInterrupt:
+        print(f"sheetmj sweep: finished chunks are in {out}/chunks; resume with: "
+              f"sheetmj sweep --resume {out}", file=sys.stderr)
+        raise
+    if not args.quiet:
+        s = res.summary()
+        print(f"{s['drops']} drops ({settings.engine} / {settings.integrator}): {s['landed']} landed, "
+              f"{s['airborne']} still in the air at the end, {s['diverged']} diverged")
+        if "mean" in s:
+            print(f"landing point mean x = {s['mean'][0]:.4f} m, y = {s['mean'][1]:.4f} m, "
+                  f"std {s['std'][0]:.4f} m, {s['std'][1]:.4f} m; touchdown t = "
+                  f"{s['time_mean']:.3f} +- {s['time_std']:.3f} s")
+        for path in res.files:
+            print(f"wrote {path}")
+    return 0

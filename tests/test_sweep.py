@@ -1,0 +1,172 @@
+"""sheetmj sweep: every drop is the single drop, whatever the threads, chunks or interruptions."""
+
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+import pytest
+
+import sheetmj
+from sheetmj import load_scenario
+from sheetmj.cli import main
+from sheetmj.errors import ScenarioError, UsageError
+from sheetmj.sweep import Landings, SweepSettings, draw_inputs
+from sheetmj.trajectory import Trajectory
+
+pytest.importorskip("sheetmj.native")
+
+#: Small and quick: a coarse step, and every kind of input randomised (wind too).
+FAST = ["sim.dt=0.005"]
+RANGES = {
+    'sweep."initial.velocity"': [[-1, 1], [-1, 1], [-2, 0]],
+    'sweep."initial.position"': [[-0.5, 0.5], [0, 0], [1, 2]],
+    'sweep."environment.wind"': [[0, 3], [-1, 1], [0, 0]],
+}
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario("report", FAST).with_overrides(RANGES)
+
+
+def _cli_sweep(tmp_path, name, *extra):
+    out = tmp_path / name
+    args = ["sweep", "--set", "sim.dt=0.01", "--n", "12", "--seed", "5", "--out", str(out),
+            "--quiet", *extra]
+    assert main(args) == 0
+    return out
+
+
+@pytest.mark.parametrize(("engine", "integrator"), [("mujoco", "euler"), ("mujoco", "rk4"),
+                                                    ("ellipsoid", "euler")])
+def test_a_16_drop_sweep_equals_16_single_drops(scenario, engine, integrator):
+    if engine not in sheetmj.INTEGRATORS:
+        pytest.skip(f"no {engine} engine yet")
+    res = sheetmj.sweep(scenario, 16, seed=2, engine=engine, integrator=integrator, chunk=6,
+                        threads=2)
+    assert len(res) == 16 and res.landed.all()
+    for i in range(16):
+        one = sheetmj.simulate(res.drop_scenario(i), engine, integrator).summary()
+        assert abs(one["landing"][0] - res.x[i]) <= 1e-9 and abs(one["landing"][1] - res.y[i]) <= 1e-9
+        assert one["touchdown_time"] == res.touchdown_time[i] and one["flips"] == res.flips[i]
+
+
+def test_one_and_two_threads_and_any_chunking_give_identical_files(tmp_path):
+    one = _cli_sweep(tmp_path, "one", "--threads", "1", "--chunk", "5")
+    two = _cli_sweep(tmp_path, "two", "--threads", "2", "--chunk", "5")
+    other = _cli_sweep(tmp_path, "other", "--threads", "2", "--chunk", "7")
+    for name in ("landings.csv", "summary.md", "scenario.toml"):
+        assert (one / name).read_bytes() == (two / name).read_bytes(), name
+    assert (one / "landings.csv").read_bytes() == (other / "landings.csv").read_bytes()
+    assert sorted(p.name for p in (one / "chunks").iterdir()) == [
+        "chunk_00000.csv", "chunk_00001.csv", "chunk_00002.csv"]
+
+
+def test_resuming_a_killed_sweep_gives_the_uninterrupted_file(tmp_path):
+    out = _cli_sweep(tmp_path, "s", "--chunk", "5")
+    whole = (out / "landings.csv").read_bytes()
+    # as a sweep killed during its last chunk leaves it: no landings.csv, a temporary file
+    (out / "landings.csv").unlink()
+    (out / "chunks" / "chunk_00002.csv").unlink()
+    (out / "chunks" / ".chunk_00002.csv.x1y2.csv").write_text("drop,touchdown_time\n0,0.1")
+    assert main(["sweep", "--resume", str(out), "--quiet"]) == 0
+    assert (out / "landings.csv").read_bytes() == whole
+    assert not list((out / "chunks").glob(".*"))
+
+
+def test_an_interrupted_sweep_keeps_its_finished_chunks_and_no_landings(tmp_path, monkeypatch, capsys):
+    module = importlib.import_module("sheetmj.sweep")  # the module (sheetmj.sweep is the function)
+    real, calls = module.simulate_drops, []
+
+    def interrupted(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(module, "simulate_drops", interrupted)
+    out = tmp_path / "s"
+    args = ["sweep", "--set", "sim.dt=0.01", "--n", "12", "--seed", "5", "--chunk", "5",
+            "--out", str(out), "--quiet"]
+    assert main(args) == 130
+    assert "--resume" in capsys.readouterr().err
+    assert not (out / "landings.csv").exists()
+    assert [p.name for p in (out / "chunks").iterdir()] == ["chunk_00000.csv"]
+    monkeypatch.setattr(module, "simulate_drops", real)
+    assert main(["sweep", "--resume", str(out), "--quiet"]) == 0
+    fresh = _cli_sweep(tmp_path, "fresh", "--chunk", "5")
+    assert (out / "landings.csv").read_bytes() == (fresh / "landings.csv").read_bytes()
+
+
+def test_sheetmj_drop_with_a_rows_inputs_reproduces_its_landing(tmp_path):
+    out = _cli_sweep(tmp_path, "s")
+    res = Landings.from_csv(out / "landings.csv")
+    i = 7
+    sets = [f"{k}=[{','.join(repr(v) for v in vals)}]" for k, vals in res.drop_overrides(i).items()]
+    args = ["drop", str(out / "scenario.toml"), "--out", str(tmp_path / "d")]
+    assert main([*args, *(a for s in sets for a in ("--set", s))]) == 0
+    traj = Trajectory.from_csv(tmp_path / "d" / "trajectory.csv")
+    assert abs(traj["PosX"][-1] - res.x[i]) <= 1e-9 and abs(traj["PosY"][-1] - res.y[i]) <= 1e-9
+    assert traj.t[-1] == res.touchdown_time[i] and traj.flips() == res.flips[i]
+
+
+def test_the_outputs_hold_every_drop_and_input_at_full_precision(tmp_path, scenario):
+    res = sheetmj.sweep(scenario, 9, seed=4, out=tmp_path / "s")
+    back = Landings.from_csv(tmp_path / "s" / "landings.csv")
+    header = (tmp_path / "s" / "landings.csv").read_text().splitlines()[0].split(",")
+    assert header[:6] == ["drop", "touchdown_time", "x", "y", "flips", "landed"]
+    assert header[6:9] == ["initial.euler_deg.0", "initial.euler_deg.1", "initial.euler_deg.2"]
+    assert len(header) == 6 + 3 * 5
+    for key, values in res.inputs.items():
+        assert np.array_equal(back.inputs[key], values)
+        lo, hi = np.array(scenario.sweep.ranges[key]).T
+        assert np.all((values >= lo) & (values <= hi))
+    assert np.array_equal(back.x, res.x) and np.array_equal(back.flips, res.flips)
+    summary = (tmp_path / "s" / "summary.md").read_text()
+    assert "Landed: 9" in summary and "## Touchdown time" in summary and "## Flips" in summary
+    for name in ("landing_scatter.png", "touchdown_histogram.png"):
+        assert (tmp_path / "s" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_drops_inputs_depend_only_on_the_seed_and_its_index(scenario):
+    few, many = draw_inputs(scenario, 5, 11), draw_inputs(scenario, 50, 11)
+    assert all(np.array_equal(few[k], many[k][:5]) for k in few)
+    assert not np.array_equal(draw_inputs(scenario, 5, 12)["initial.omega"], few["initial.omega"])
+
+
+def test_a_drop_still_falling_when_the_duration_ends_is_not_landed(scenario):
+    sc = scenario.with_overrides({"sim.duration": 0.2})
+    res = sheetmj.sweep(sc, 4, seed=1)
+    assert not res.landed.any() and np.all(res.touchdown_time == 0.2)
+    assert res.summary()["airborne"] == 4
+
+
+@pytest.mark.parametrize("args", [["--n", "0"], ["--n", "-3"], ["--chunk", "0"], ["--threads", "-1"],
+                                  ["--integrator", "rk45"], ["--set", 'sim.stop="contact"']])
+def test_bad_arguments_are_one_line_and_status_2(tmp_path, capsys, args):
+    assert main(["sweep", "--out", str(tmp_path / "s"), *args]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+    assert not (tmp_path / "s" / "landings.csv").exists()
+
+
+def test_an_unknown_engine_or_a_missing_sweep_to_resume_is_status_2(tmp_path, capsys):
+    with pytest.raises(SystemExit) as status:
+        main(["sweep", "--engine", "rigid"])
+    assert status.value.code == 2 and "invalid choice" in capsys.readouterr().err
+    assert main(["sweep", "--resume", str(tmp_path / "nowhere")]) == 2
+    assert "holds no sweep to resume" in capsys.readouterr().err
+
+
+def test_resume_refuses_other_settings_and_empty_sweep_tables_are_refused(tmp_path):
+    out = _cli_sweep(tmp_path, "s")
+    assert main(["sweep", "--resume", str(out), "--n", "13"]) == 2
+    assert main(["sweep", "--resume", str(out), "--set", "sim.dt=0.02"]) == 2
+    empty = load_scenario("report").with_overrides({}).to_dict()
+    empty["sweep"] = {}
+    from sheetmj.scenario import from_dict
+
+    with pytest.raises(ScenarioError, match="nothing to randomise"):
+        sheetmj.sweep(from_dict(empty), 3)
+    with pytest.raises(UsageError, match="n must be an integer"):
+        SweepSettings(n=2.5)
