@@ -40,5 +40,5 @@ def test_mujoco_gl_defaults_to_egl_but_a_users_choice_wins():
                                  env={"PATH": "/usr/bin:/bin"}, check=True)
     assert env_default.stdout.strip() == "egl"
     env_user = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                              env={"PATH": "/usr/bin:/bin", "MUJOCO_GL": "osmesa"}, check=True)
-    assert env_user.stdout.strip() == "osmesa"
+                              env={"PATH": "/usr/bin:/bin", "MUJOCO_GL": "glfw"}, check=True)
+    assert env_user.stdout.strip() == "glfw"
