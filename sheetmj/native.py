@@ -15,13 +15,15 @@ numpy runs, so both callbacks agree bit for bit.
     with installed(native_passive()):   # process-wide: every model stepped inside sees it
         mujoco.mj_step(m, d)            # or mujoco.batch.Batch(m, nsim).step()
 
-Why a C callback and not the forces written into ``xfrc_applied`` between Batch steps:
-measured on this repository's 2-core machine, the cfunc costs what a step with no
-callback costs (1.33 vs 1.31 us/step for one drop; in Batch, 2 threads, about 0.8 us per
-sim-step against 0.86 for MuJoCo's own ellipsoid model), while the vectorised
-``xfrc_applied`` route cost about 1.25x the ellipsoid model and is exact only under the
-Euler integrator (RK4 evaluates the forces at its stages, which a between-steps force
-cannot). ``scripts/bench.py callback`` and ``sweep`` measure it again.
+Why a C callback and not the forces written into ``xfrc_applied`` between Batch steps
+(both were measured; ``python scripts/bench.py callback sweep`` repeats it): on this
+repository's 2-core machine (shared) one drop costs 1.55 us/step with this callback,
+1.62 with MuJoCo's ellipsoid model, 1.37 with no fluid at all and 67 with the Python
+callback; in ``sheetmj sweep`` (Batch, 2 threads, dt 0.001 s, N = 10000) 1073 ns per
+sim-step against 1121 for the ellipsoid model (ratio 0.96). The ``xfrc_applied`` route,
+:func:`sheetmj.forces.aero_loads` on the batch arrays between steps, cost about 1.3x the
+ellipsoid model in the same probe, and it is exact only under the Euler integrator
+(RK4 evaluates the forces at its intermediate stages, which a between-steps force misses).
 
 Pitfalls, handled here:
 
@@ -208,8 +210,11 @@ def _compile(constants: tuple[int, ...], numeric_name: np.ndarray, body_name: np
     """Compile the cfunc with ``constants`` (see :func:`_frozen_constants`) frozen in."""
     k = constants
     nconst = len(k)
-    m_numeric_adr, m_numeric_size, m_numeric_data, m_body_jntadr, m_jnt_dofadr = k[1:6]
-    d_qvel, d_xmat, d_xipos, d_qfrc_passive = k[6:10]
+    # the pointers' positions as 8-byte words of mjModel (5 arrays) and mjData (4 arrays)
+    w_numeric_adr, w_numeric_size, w_numeric_data, w_body_jntadr, w_jnt_dofadr = (
+        o // 8 for o in k[1:6])  # fmt: skip
+    w_qvel, w_xmat, w_xipos, w_qfrc_passive = (o // 8 for o in k[6:10])
+    model_words, data_words = max(k[1:6]) // 8 + 1, max(k[6:10]) // 8 + 1
     obj_numeric, obj_body, naero = k[10:13]
     p0, p1, p2, p3, p4, p5, p6, p7, p8, p9, p10 = k[13:24]
 
@@ -219,31 +224,36 @@ def _compile(constants: tuple[int, ...], numeric_name: np.ndarray, body_name: np
             for i in range(nconst):
                 out[i] = k[i]
             return
-        mw = carray(m, (8192,), np.int64)  # the structs as words, to read their pointers
-        dw = carray(d, (8192,), np.int64)
+        mw = carray(m, (model_words,), np.int64)  # the structs as words: their pointers
+        dw = carray(d, (data_words,), np.int64)
+
+        # the coefficients and the body, as report_passive finds them
         i = _mj_name2id(m, obj_numeric, _as_pointer(numeric_name.ctypes.data))
         b = _mj_name2id(m, obj_body, _as_pointer(body_name.ctypes.data))
         if i < 0 or b < 0:
             return
-        if carray(_as_pointer(mw[m_numeric_size // 8]), (i + 1,), np.int32)[i] < naero:
+        if carray(_as_pointer(mw[w_numeric_size]), (i + 1,), np.int32)[i] < naero:
             return
-        adr = carray(_as_pointer(mw[m_numeric_adr // 8]), (i + 1,), np.int32)[i]
-        jnt = carray(_as_pointer(mw[m_body_jntadr // 8]), (b + 1,), np.int32)[b]
+        adr = carray(_as_pointer(mw[w_numeric_adr]), (i + 1,), np.int32)[i]
+        jnt = carray(_as_pointer(mw[w_body_jntadr]), (b + 1,), np.int32)[b]
         if jnt < 0:
             return
-        dof = carray(_as_pointer(mw[m_jnt_dofadr // 8]), (jnt + 1,), np.int32)[jnt]
-        a = carray(_as_pointer(mw[m_numeric_data // 8] + 8 * adr), (naero,), np.float64)
-        qvel = carray(_as_pointer(dw[d_qvel // 8] + 8 * dof), (3,), np.float64)
-        xmat = carray(_as_pointer(dw[d_xmat // 8] + 72 * b), (9,), np.float64)
+        dof = carray(_as_pointer(mw[w_jnt_dofadr]), (jnt + 1,), np.int32)[jnt]
+        a = carray(_as_pointer(mw[w_numeric_data] + 8 * adr), (naero,), np.float64)
+
+        # the state: free-joint velocity (world) and normal R[:, 2]; the shared force model
+        qvel = carray(_as_pointer(dw[w_qvel] + 8 * dof), (3,), np.float64)
+        xmat = carray(_as_pointer(dw[w_xmat] + 72 * b), (9,), np.float64)
         fx, fy, fz, tx, ty, tz = forces.passive_loads(
             xmat[2], xmat[5], xmat[8], qvel[0], qvel[1], qvel[2],
             a[p0], a[p1], a[p2], a[p3], a[p4], a[p5], a[p6], a[p7], a[p8], a[p9], a[p10])  # fmt: skip
-        buf = _stack_doubles6()
-        ft = carray(buf, (6,), np.float64)
-        ft[0], ft[1], ft[2], ft[3], ft[4], ft[5] = fx, fy, fz, tx, ty, tz
-        at = _as_address(buf)
-        _mj_apply_ft(m, d, buf, _as_pointer(at + 24), _as_pointer(dw[d_xipos // 8] + 24 * b), b,
-                    _as_pointer(dw[d_qfrc_passive // 8]))
+
+        # add force and torque at the centre of mass into qfrc_passive, as mj_applyFT does
+        ft = _stack_doubles6()
+        values = carray(ft, (6,), np.float64)
+        values[0], values[1], values[2], values[3], values[4], values[5] = fx, fy, fz, tx, ty, tz
+        _mj_apply_ft(m, d, ft, _as_pointer(_as_address(ft) + 24),
+                     _as_pointer(dw[w_xipos] + 24 * b), b, _as_pointer(dw[w_qfrc_passive]))
 
     return numba.cfunc(_SIGNATURE, cache=cache, error_model="numpy")(passive)
 
@@ -262,7 +272,10 @@ for _fn in forces.KERNELS:
     register_jitable(_fn)
 _EXPECTED = _frozen_constants()
 _NAMES = (_c_string(AERO_NUMERIC), _c_string(SHEET))
-_CFUNC = _compile(_EXPECTED, *_NAMES, cache=True)
+try:
+    _CFUNC = _compile(_EXPECTED, *_NAMES, cache=True)
+except RuntimeError:  # numba found no writable cache folder: compile in memory
+    _CFUNC = _compile(_EXPECTED, *_NAMES, cache=False)
 if _constants_of(_CFUNC) != _EXPECTED:  # a stale cache: compile afresh, uncached
     _CFUNC = _compile(_EXPECTED, *_NAMES, cache=False)
     if _constants_of(_CFUNC) != _EXPECTED:
