@@ -170,3 +170,19 @@ def test_resume_refuses_other_settings_and_empty_sweep_tables_are_refused(tmp_pa
         sheetmj.sweep(from_dict(empty), 3)
     with pytest.raises(UsageError, match="n must be an integer"):
         SweepSettings(n=2.5)
+
+
+def test_a_landed_drop_is_stepped_no_further_than_its_block(scenario):
+    from sheetmj.sweep import BLOCK_TIME, _ChunkRun, _engine, _initial_rows
+
+    sc = scenario.with_overrides({'sweep."initial.position"': [[0, 0], [0, 0], [0.3, 3]]})
+    settings = SweepSettings(n=6, seed=3)
+    inputs = draw_inputs(sc, 6, 3)
+    with _engine(sc, settings) as m:
+        run = _ChunkRun(sc, m, "mujoco", *_initial_rows(sc, m, inputs, 6), threads=2)
+        run.run()
+    dt, block = sc.sim.dt, round(BLOCK_TIME / sc.sim.dt)
+    assert run.landed.all() and run.steps.max() > 2 * run.steps.min() + block
+    # the batch's own clock: each drop stopped within the block it landed in
+    clock = run.b.time
+    assert np.all(clock < (run.steps + block) * dt + 1e-12) and np.all(clock >= run.steps * dt - 1e-12)
