@@ -98,7 +98,9 @@ def convergence(sc: Scenario, *, horizon: float = 0.4, levels: int = 5, engine: 
     start = {**LADDER_START, **(start or {})}
 
     def run(integrator: str, dt: float, **opts: float) -> Trajectory:
-        s = sc.with_overrides({"sim.stop": "duration", "sim.duration": horizon, "sim.dt": dt})
+        # a hair past the horizon, so that floor(duration / dt) reaches it for every dt
+        s = sc.with_overrides({"sim.stop": "duration", "sim.duration": horizon * (1 + 1e-12),
+                               "sim.dt": dt})
         return simulate(s, engine if integrator != "rk45" else "rigid", integrator, **opts)
 
     ref = run("rk45", start["euler"], rtol=rtol, atol=atol)

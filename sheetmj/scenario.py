@@ -205,8 +205,12 @@ class Sim:
 
     @property
     def n_steps(self) -> int:
-        """The most steps a run takes: floor(duration/dt), forgiving round-off of 1e-9."""
-        return int(math.floor(self.duration / self.dt + 1e-9))
+        """The most steps a run takes: floor(duration/dt), in floating point, as the report's code.
+
+        Like MATLAB's floor(T/dt), 0.3/0.1 gives 2 steps (0.3/0.1 = 2.9999999999999996):
+        give a duration a hair above a multiple of dt to be sure of the last step.
+        """
+        return int(math.floor(self.duration / self.dt))
 
 
 @dataclass(frozen=True)
