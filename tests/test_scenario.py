@@ -49,7 +49,8 @@ def test_inertia_is_the_thin_box_formula():
 def test_steps_are_floor_of_duration_over_dt_in_floating_point_as_the_report():
     assert load_scenario("report", ["sim.duration=0.3", "sim.dt=0.1"]).sim.n_steps == 2
     assert load_scenario("report", ["sim.duration=0.3000001", "sim.dt=0.1"]).sim.n_steps == 3
-    assert load_scenario("report", ["sim.duration=0.7", "sim.dt=0.002"]).sim.n_steps == math.floor(0.7 / 0.002)
+    sim = load_scenario("report", ["sim.duration=0.7", "sim.dt=0.002"]).sim
+    assert sim.n_steps == math.floor(0.7 / 0.002) == 349
 
 
 REFUSALS = [
