@@ -28,8 +28,9 @@ from .trajectory import Trajectory
 class Deviation:
     """Largest differences between two trajectories over their common rows.
 
-    position [m], orientation [rad] (angle between the attitudes), velocity [m/s],
-    omega [rad/s]; rows compared, and whether both had the same number of rows.
+    position [m] (centre distance), orientation [rad] (angle between the attitudes),
+    velocity [m/s] and omega [rad/s] (largest component); rows compared, and whether both
+    had the same number of rows.
     """
 
     position: float
@@ -49,7 +50,7 @@ def compare_trajectories(a: Trajectory, b: Trajectory) -> Deviation:
     # rotation angle between the attitudes, accurate for tiny angles (unlike acos)
     angle = 4 * np.arctan2(np.linalg.norm(qa - qb, axis=-1), np.linalg.norm(qa + qb, axis=-1))
     return Deviation(
-        position=float(np.abs(a.pos[:n] - b.pos[:n]).max()),
+        position=float(np.linalg.norm(a.pos[:n] - b.pos[:n], axis=-1).max()),
         orientation=float(angle.max()),
         velocity=float(np.abs(a.vel[:n] - b.vel[:n]).max()),
         omega=float(np.abs(a.omega[:n] - b.omega[:n]).max()),

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from .check import compare_trajectories
 from .engines import simulate
 from .errors import DivergenceError
 from .io import atomic_write_text
@@ -63,8 +64,7 @@ def run_engines(sc: Scenario, engines: Sequence[str] = ENGINES, integrator: str 
 
 def max_deviation(traj: Trajectory, ref: Trajectory) -> float:
     """Largest centre distance [m] between two runs over the rows both have (same dt)."""
-    n = min(len(traj), len(ref))
-    return float(np.max(np.linalg.norm(traj.pos[:n] - ref.pos[:n], axis=-1)))
+    return compare_trajectories(traj, ref).position
 
 
 def compare_row(traj: Trajectory, ref: Trajectory | None = None) -> dict[str, Any]:
