@@ -204,3 +204,22 @@ def test_the_rk45_rows_sit_on_the_same_grid_and_end_below_ground():
     assert traj["PosZ"][-1] <= 0 < traj["PosZ"][-2]
     rk4 = simulate(sc, "mujoco", "rk4")
     assert len(rk4) == len(traj) and np.abs(rk4.pos - traj.pos).max() < 1e-4
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--rtol", "1e-6"], "--rtol applies only to engine rigid rk45"),
+    (["--engine", "rigid", "--callback", "python"], "--callback applies only to engine mujoco"),
+    (["--engine", "rigid", "--integrator", "rk45", "--atol", "0"], "--atol must be > 0, got 0.0"),
+])
+def test_engine_options_that_do_not_apply_are_refused_before_anything_runs(tmp_path, capsys, args, message):
+    out = tmp_path / "out"
+    assert main(["drop", *args, "--out", str(out)]) == 2
+    assert message in capsys.readouterr().err and not out.exists()
+
+
+def test_the_python_and_native_callbacks_are_both_selectable(tmp_path):
+    for kind in ("python", "native"):
+        assert main(["drop", "--callback", kind, "--out", str(tmp_path / kind)]) == 0
+    a = Trajectory.from_csv(tmp_path / "python" / "trajectory.csv")
+    b = Trajectory.from_csv(tmp_path / "native" / "trajectory.csv")
+    assert np.array_equal(a.pos, b.pos)

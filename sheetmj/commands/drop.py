@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..engines import check_engine, simulate
+from ..engines import check_engine, check_options, simulate
 from ..errors import DivergenceError
 from ..io import atomic_write_text
 from ..trajectory import Trajectory
@@ -72,7 +72,7 @@ def _engine_options(args: argparse.Namespace) -> dict:
 def run(args: argparse.Namespace) -> int:
     """Simulate, write the CSV, then the optional figures and video."""
     sc = scenario_from_args(args)
-    check_engine(args.engine, args.integrator)
+    check_options(args.engine, check_engine(args.engine, args.integrator), _engine_options(args))
     out = Path(args.out)
     try:
         traj = simulate(sc, engine=args.engine, integrator=args.integrator,

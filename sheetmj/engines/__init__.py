@@ -34,10 +34,34 @@ def check_engine(engine: str, integrator: str | None = None) -> str:
     return integrator
 
 
+#: (engine, integrator) -> the options it takes; rtol/atol [-] are rk45's tolerances,
+#: callback ("native" or "python") the mujoco engine's passive-force callback.
+OPTIONS: dict[tuple[str, str], tuple[str, ...]] = {
+    ("rigid", "rk45"): ("rtol", "atol"),
+    **{("mujoco", i): ("callback",) for i in INTEGRATORS["mujoco"]},
+}
+_FLAGS = {"rtol": "--rtol", "atol": "--atol", "callback": "--callback"}
+
+
+def check_options(engine: str, integrator: str, options: dict[str, Any]) -> None:
+    """Refuse an option the engine/integrator does not take, or a tolerance that is not > 0."""
+    valid = OPTIONS.get((engine, integrator), ())
+    for key, value in options.items():
+        if key not in valid:
+            takers = " or ".join(f"{e} {i}" for (e, i), o in OPTIONS.items() if key in o
+                                 and (e != "mujoco" or i == "euler"))
+            takers = takers.replace("mujoco euler", "mujoco")
+            raise UsageError(f"{_FLAGS.get(key, key)} applies only to engine {takers}, "
+                             f"not to {engine} {integrator}")
+        if key in ("rtol", "atol") and not (isinstance(value, (int, float)) and value > 0):
+            raise UsageError(f"{_FLAGS[key]} must be > 0, got {value!r}")
+
+
 def simulate(sc: Scenario, engine: str = "mujoco", integrator: str | None = None,
              **options: Any) -> Trajectory:
-    """Run one drop with the named engine; options go to that engine (see its module)."""
+    """Run one drop with the named engine; options go to that engine (see :data:`OPTIONS`)."""
     integrator = check_engine(engine, integrator)
+    check_options(engine, integrator, options)
     if engine == "report":
         from .report import simulate_report
 
