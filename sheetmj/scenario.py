@@ -31,6 +31,8 @@ Vec3 = tuple[float, float, float]
 
 STOPS = ("ground", "duration", "contact")
 CONVENTIONS = ("report", "zyx")
+#: The most steps one drop may take (duration / dt): past it, a typo in dt, not a run.
+MAX_STEPS = 100_000_000
 SWEEP_KEYS = (
     "initial.euler_deg",
     "initial.omega",
@@ -202,6 +204,11 @@ class Sim:
         object.__setattr__(self, "duration", _positive("sim.duration", self.duration))
         _choice("sim.stop", self.stop, STOPS)
         _choice("sim.euler_convention", self.euler_convention, CONVENTIONS)
+        if self.duration / self.dt > MAX_STEPS:
+            raise ScenarioError(
+                f"sim.duration / sim.dt must be at most {MAX_STEPS:.0e} steps, got "
+                f"{self.duration!r} / {self.dt!r} = {self.duration / self.dt:.3g}"
+            )
 
     @property
     def n_steps(self) -> int:
@@ -224,6 +231,8 @@ class Ellipsoid:
 
     def __post_init__(self) -> None:
         coef = _vector("ellipsoid.fluidcoef", self.fluidcoef, 5)
+        for i, c in enumerate(coef):
+            _nonnegative(f"ellipsoid.fluidcoef[{i}]", c)
         object.__setattr__(self, "fluidcoef", coef)
 
 
