@@ -3,7 +3,8 @@
 Integrators: ``euler`` (semi-implicit: velocity first, then position with the new
 velocity), ``rk4``, and ``implicitfast``. MuJoCo's implicit integrators do not
 differentiate custom passive forces (mujoco issue #2433), so under ``implicitfast`` the
-callback's forces are integrated explicitly.
+callback's forces are integrated explicitly; MuJoCo's own gyroscopic term of the free body
+is still treated implicitly there, so ``implicitfast`` is not ``euler``.
 
     traj = simulate_mujoco(load_scenario("report"), "rk4")
 """
