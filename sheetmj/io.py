@@ -45,9 +45,3 @@ def atomic_write_text(target: str | os.PathLike[str], text: str) -> Path:
         tmp.write_text(text)
     return Path(target)
 
-
-def atomic_write_bytes(target: str | os.PathLike[str], data: bytes) -> Path:
-    """Write bytes to target atomically; returns the target path."""
-    with atomic_path(target) as tmp:
-        tmp.write_bytes(data)
-    return Path(target)

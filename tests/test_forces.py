@@ -93,3 +93,16 @@ def test_a_sheet_at_rest_in_still_air_feels_no_aerodynamic_force():
     p = forces.AeroParams(**{**P.__dict__, "wind": np.zeros(3)})
     loads = forces.aero_loads(np.array([0.0, 0.0, 1.0]), np.zeros(3), p)
     assert np.all(np.isfinite(loads.force)) and np.array_equal(loads.drag, np.zeros(3))
+
+
+def test_the_single_force_functions_agree_with_the_whole_model():
+    n, v = _random_states(50)
+    loads = forces.aero_loads(n, v, P)
+    v_rel = forces.relative_velocity(v, P.wind)
+    area = forces.projected_area(n, v_rel, P.width, P.height)
+    lift = forces.lift_force(v_rel, n, area, P.rho, P.cl)
+    assert np.array_equal(area, loads.area)
+    assert np.array_equal(forces.drag_force(v_rel, area, P.rho, P.cd), loads.drag)
+    assert np.array_equal(lift, loads.lift)
+    assert np.array_equal(forces.lift_torque(n, lift, P.offset), loads.torque)
+    assert np.array_equal(forces.buoyancy_force(P.rho, P.volume, P.gravity), loads.buoyancy[0])
