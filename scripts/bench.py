@@ -689,7 +689,8 @@ class _Steps:
 
 def _flex_steps_alone(sc, n: int) -> _Steps:
     """MuJoCo's own cost: n mj_step calls of the scenario's flex from its start, without air,
-    callback or recording (the floor under a flexible drop's wall time)."""
+    callback or recording (under flex.integrator = "implicit" the vertices then fall freely:
+    MuJoCo's stepping alone, the floor under a flexible drop's wall time)."""
     import mujoco
 
     from sheetmj.flex import build_flex_model, set_flex_state
@@ -704,8 +705,9 @@ def _flex_steps_alone(sc, n: int) -> _Steps:
 def bench_flex(rounds: int = 3) -> None:
     """A4 paper (a4-paper-flex, 10 x 14 vertices) falling 1.5 m, flat, against the rigid
     sheet of the same scenario (mujoco engine, native callback, dt = 2 ms), alternating, best
-    of rounds: the flex at the same dt, at dt = 5 ms, under explicit Euler at 0.5 ms, at
-    2 ms without air, and MuJoCo's mj_step of the flex alone for as many steps (the floor)."""
+    of rounds: the flex (sheetmj's implicit elasticity, the default) at the same dt, at 2 ms
+    without air, MuJoCo's mj_step of the flex alone for as many steps (the floor), and
+    MuJoCo's own elastic2d under its discrete integrator (2 ms) and explicit Euler (0.5 ms)."""
     import time
 
     from sheetmj.engines import simulate
@@ -715,8 +717,10 @@ def bench_flex(rounds: int = 3) -> None:
     sc = load_scenario("a4-paper-flex")
     runs = {
         "flex, dt 2 ms": lambda: simulate_flex(sc).trajectory,
-        "flex, dt 5 ms": lambda: simulate_flex(sc.with_overrides({"sim.dt": 0.005})).trajectory,
-        "flex euler, dt 0.5 ms": lambda: (
+        "flex mujoco discrete, 2 ms": lambda: (
+            simulate_flex(sc.with_overrides({"flex.integrator": "discrete"})).trajectory
+        ),
+        "flex mujoco euler, 0.5 ms": lambda: (
             simulate_flex(sc.with_overrides({"sim.dt": 0.0005, "flex.integrator": "euler"})).trajectory
         ),
         "flex without air, dt 2 ms": lambda: (

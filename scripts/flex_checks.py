@@ -2,10 +2,11 @@
 
     python scripts/flex_checks.py          # about a minute on one core
 
-Prints: the static sag of a clamped strip against Euler-Bernoulli; the rigid limit (tilted
+Prints, for sheetmj's elasticity (flex.integrator = "implicit") and MuJoCo's: the static
+sag of a clamped strip against Euler-Bernoulli; the rigid limit (tilted
 A4 under the plate model, centre-of-mass distance to the rigid sheet over 0.5 s, % of the
 1.5 m fall, for 3 grids and 2 moduli, and at longer steps); the decay of a free spin in
-vacuum under MuJoCo's discrete integrator; and the energy of a 2 s fall in vacuum.
+vacuum; and the energy of a 2 s fall in vacuum.
 """
 
 from __future__ import annotations
@@ -19,7 +20,9 @@ from sheetmj.scenario import load_scenario
 GRIDS = ((4, 5), (7, 10), (10, 14))
 
 
-def rigid_limit(young: float, grid: tuple[int, int], whole_sheet: bool = True) -> float:
+def rigid_limit(
+    young: float, grid: tuple[int, int], whole_sheet: bool = True, integrator: str = "implicit"
+) -> float:
     """Largest centre-of-mass distance flex - rigid over 0.5 s [% of the 1.5 m fall]."""
     sc = load_scenario(
         "a4-paper-flex",
@@ -29,6 +32,7 @@ def rigid_limit(young: float, grid: tuple[int, int], whole_sheet: bool = True) -
             f"flex.nx={grid[0]}",
             f"flex.ny={grid[1]}",
             f"flex.whole_sheet={'true' if whole_sheet else 'false'}",
+            f'flex.integrator="{integrator}"',
             "sim.duration=0.5",
             'sim.stop="duration"',
         ],
@@ -38,7 +42,7 @@ def rigid_limit(young: float, grid: tuple[int, int], whole_sheet: bool = True) -
     return float(np.max(np.linalg.norm(a.pos - b.pos, axis=1)) / 1.5 * 100)
 
 
-def rigid_limit_at(dt: float, integrator: str = "discrete") -> float:
+def rigid_limit_at(dt: float, integrator: str = "implicit") -> float:
     """As :func:`rigid_limit` (10 x 14, paper's E), the flex at step dt [s] under
     ``integrator`` against the rigid sheet at the preset's 2 ms, compared at the coarser run's
     rows [% of the fall]."""
@@ -57,7 +61,7 @@ def rigid_limit_at(dt: float, integrator: str = "discrete") -> float:
 
 
 def spin_left(
-    dt: float, *, grid: tuple[int, int] = (10, 14), membrane: float = 1e-4, integrator: str = "discrete"
+    dt: float, *, grid: tuple[int, int] = (10, 14), membrane: float = 1e-4, integrator: str = "implicit"
 ) -> float:
     """Omega_y [rad/s] left after 0.5 s of a free 3 rad/s pitch spin in vacuum."""
     sc = load_scenario(
@@ -76,37 +80,61 @@ def spin_left(
     return float(simulate_flex(sc, aero=False).trajectory["Omega_y"][-1])
 
 
-def energy_2s() -> tuple[float, float]:
-    """(largest one-step rise, total change) of the vacuum energy over 2 s [J], A4 tilted
-    and spinning."""
-    sc = load_scenario("a4-paper-flex", ["initial.euler_deg=[0,30,10]", "initial.omega=[1,2,0.5]"])
-    e = vacuum_energies(sc, 2.0)
+def energy_2s(integrator: str = "implicit") -> tuple[float, float]:
+    """(largest one-step rise, total change) of the vacuum energy over 2 s [J], A4 tilted,
+    spinning and bending (a 0.2 m/s bending kick)."""
+    sc = load_scenario(
+        "a4-paper-flex",
+        ["initial.euler_deg=[30,10,0]", "initial.omega=[1,2,0.5]", f'flex.integrator="{integrator}"'],
+    )
+    e = vacuum_energies(sc, 2.0, bend=0.2)
     return float(np.max(np.diff(e))), float(e[-1] - e[0])
 
 
 def main() -> None:
     print("clamped strip (3 vertices across), tip sag / (q L^4 / 8 D)")
-    print("cells span:across  " + "  ".join(f"nx={nx}" for nx in (6, 11, 21, 41)))
-    for same, split in ((False, "herringbone"), (True, "flexcomp's")):
+    print("elasticity   triangles    span cells  " + "  ".join(f"nx={nx}" for nx in (6, 11, 21, 41)))
+    rows = [("sheetmj", "any", "implicit", False)]
+    rows += [("MuJoCo", "herringbone", "discrete", False), ("MuJoCo", "flexcomp's", "discrete", True)]
+    for who, split, integrator, same in rows:
         for span in ("x", "y"):
-            for across, label in ((0.5, "2:1"), (1.0, "1:1")):
-                sags = [cantilever_sag(nx, across, span=span, same_diagonal=same) for nx in (6, 11, 21, 41)]
-                print(f"{split:11s} span {span} {label:4s}  " + "  ".join(f"{x:5.3f}" for x in sags))
+            for across, label in ((0.5, "2:1"), (1.0, "1:1"), (2.0, "1:2")):
+                sags = [
+                    cantilever_sag(nx, across, span=span, same_diagonal=same, integrator=integrator)
+                    for nx in (6, 11, 21, 41)
+                ]
+                print(f"{who:12s} {split:12s} {span}    {label:4s}  " + "  ".join(f"{x:5.3f}" for x in sags))
     print("rigid limit: max |COM flex - COM rigid| over 0.5 s, % of the 1.5 m fall (tilted 20 deg)")
-    print("young [Pa]  whole_sheet  " + "  ".join(f"{nx}x{ny}" for nx, ny in GRIDS))
-    for young in (4e9, 1e12):
-        for whole in (True, False):
-            row = [rigid_limit(young, g, whole) for g in GRIDS]
-            print(f"{young:10.0e}  {str(whole):11s}  " + "  ".join(f"{x:5.2f}" for x in row))
-    for dt, integrator in ((0.005, "discrete"), (0.01, "discrete"), (0.0005, "euler")):
+    print("integrator  young [Pa]  whole_sheet  " + "  ".join(f"{nx}x{ny}" for nx, ny in GRIDS))
+    for integrator in ("implicit", "discrete"):
+        for young in (4e9, 1e12):
+            for whole in (True, False):
+                row = [rigid_limit(young, g, whole, integrator) for g in GRIDS]
+                print(
+                    f"{integrator:10s}  {young:10.0e}  {str(whole):11s}  "
+                    + "  ".join(f"{x:5.2f}" for x in row)
+                )
+    for dt, integrator in ((0.005, "implicit"), (0.01, "implicit"), (0.005, "discrete"), (0.0005, "euler")):
         at = rigid_limit_at(dt, integrator)
         print(f"the flex at dt = {dt} s ({integrator}) against the rigid sheet at 2 ms: {at:.2f} %")
     print("free spin in vacuum, 3 rad/s about y, left after 0.5 s (rigid: 3.00)")
-    for membrane, dt in ((1.0, 0.002), (1.0, 0.0005), (1e-4, 0.002), (1e-4, 0.0005), (1e-4, 0.005)):
-        print(f"flex.membrane = {membrane:g}, dt = {dt} s: {spin_left(dt, membrane=membrane):.2f} rad/s")
-    print(f"euler, flex.membrane = 1e-4, dt = 0.0005 s: {spin_left(0.0005, integrator='euler'):.3f} rad/s")
-    rise, change = energy_2s()
-    print(f"vacuum energy over 2 s (A4, tilted, spinning): largest step {rise:.3g} J, total {change:.3g} J")
+    for integrator, membrane, dt in (
+        ("implicit", 1e-4, 0.002),
+        ("implicit", 1e-3, 0.002),
+        ("implicit", 1e-4, 0.005),
+        ("discrete", 1.0, 0.002),
+        ("discrete", 1e-4, 0.002),
+        ("discrete", 1e-4, 0.0005),
+        ("euler", 1e-4, 0.0005),
+    ):
+        left = spin_left(dt, membrane=membrane, integrator=integrator)
+        print(f"{integrator:8s} flex.membrane = {membrane:g}, dt = {dt} s: {left:.3f} rad/s")
+    for integrator in ("implicit", "discrete"):
+        rise, change = energy_2s(integrator)
+        print(
+            f"vacuum energy over 2 s ({integrator}; A4, tilted, spinning): "
+            f"largest step {rise:.3g} J, total {change:.3g} J"
+        )
 
 
 if __name__ == "__main__":

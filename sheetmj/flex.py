@@ -2,13 +2,14 @@
 
 With ``[flex] enabled = true`` the sheet is a ``flexcomp type="grid" dim="2" dof="full"``
 of flex.nx x flex.ny vertices (its cells split into triangles "herringbone",
-:func:`grid_triangles`), the [sheet]'s size, thickness and mass, MuJoCo's
-``elastic2d = "both"`` (bending D = E t^3 / (12 (1 - nu^2)) exact, the membrane
-flex.membrane times softer than E t), stepped by
-MuJoCo's ``discrete`` integrator (implicit in the flex's stiffness, so a 4 GPa paper runs
-at millisecond steps). The scenario's force model acts on every grid cell through the
-passive-force callback (:mod:`sheetmj.flex_native`); its added mass, if any, acts on the
-sheet's mean rigid motion. See docs/flex.md.
+:func:`grid_triangles`), the [sheet]'s size, thickness and mass. Its elasticity (bending
+D = E t^3 / (12 (1 - nu^2)) exact, the membrane flex.membrane times softer than E t) is, by
+default (flex.integrator = "implicit"), sheetmj's Kirchhoff plate and membrane stepped
+linearly implicitly through the passive callback (:mod:`sheetmj.flex_elastic`; MuJoCo's
+Euler moves the vertices), or MuJoCo's own ``elastic2d = "both"`` under MuJoCo's
+``discrete`` or ``Euler`` integrator. The scenario's force model acts on every grid cell
+through the passive-force callback (:mod:`sheetmj.flex_native`); its added mass, if any,
+acts on the sheet's mean rigid motion. See docs/flex.md.
 
     from sheetmj.flex import simulate_flex
     sc = load_scenario("a4-paper-flex")
@@ -73,7 +74,9 @@ def check_flex(sc: Scenario) -> None:
 
 def build_flex_spec(sc: Scenario, *, aero: bool = True) -> mujoco.MjSpec:
     """models/scene.xml with the rigid sheet replaced by the flex (see the module docstring);
-    aero: add the ``sheetmj_flex`` numeric that the C callback reads (sheetmj.flex_cfunc)."""
+    aero: the aerodynamic loads on (the ``sheetmj_flex`` numeric that the C callback reads,
+    sheetmj.flex_cfunc, is added for them and for flex.integrator = "implicit", whose
+    elasticity the callback computes: False drops it in vacuum)."""
     check_flex(sc)
     f, s, env = sc.flex, sc.sheet, sc.environment
     spec = mujoco.MjSpec.from_file(str(models_dir() / "scene.xml"))
@@ -82,6 +85,7 @@ def build_flex_spec(sc: Scenario, *, aero: bool = True) -> mujoco.MjSpec:
     opt.timestep = sc.sim.dt
     opt.gravity = [0.0, 0.0, -env.gravity]
     opt.integrator = {
+        "implicit": mujoco.mjtIntegrator.mjINT_EULER,  # the callback makes the step implicit
         "discrete": mujoco.mjtIntegrator.mjINT_DISCRETE,
         "euler": mujoco.mjtIntegrator.mjINT_EULER,
     }[f.integrator]
@@ -100,27 +104,57 @@ def build_flex_spec(sc: Scenario, *, aero: bool = True) -> mujoco.MjSpec:
         mass=s.mass,
     )
     flex.elem = grid_triangles(f.nx, f.ny).ravel().tolist()
+    own = f.integrator == "implicit"  # sheetmj's elasticity, in the callback
     flex.young, flex.thickness = elastic_constants(f.young, s.thickness, f.membrane)
     flex.poisson = f.poisson
-    flex.elastic2d = 3  # "both": membrane and bending
-    flex.damping = f.damping
+    flex.elastic2d = 0 if own else 3  # "both": MuJoCo's membrane and bending
+    flex.damping = 0.0 if own else f.damping
+    if own:
+        flex.young = 0.0
     flex.rgba = [0.95, 0.45, 0.1, 1.0]
     for i, mass in enumerate(vertex_masses(sc)):
         spec.body(f"{SHEET}_{i}").mass = float(mass)
-    if aero:
-        from .flex_cfunc import NUMERIC, flex_numeric
+    if aero or own:
+        from .flex_cfunc import ELASTIC_NUMERIC, ELASTIC_TAG, NUMERIC, flex_numeric
 
         # slides only, in vertex order: vertex i's dofs are 3i .. 3i + 2
-        data = flex_numeric(sc, 3 * np.arange(f.nx * f.ny))
+        data = flex_numeric(sc, 3 * np.arange(f.nx * f.ny), aero=aero)
         spec.add_numeric(name=NUMERIC, data=data, size=len(data))
+        if own:
+            edata = [ELASTIC_TAG, *elastic_of(sc).flat()]
+            spec.add_numeric(name=ELASTIC_NUMERIC, data=edata, size=len(edata))
     return spec
+
+
+def elastic_of(sc: Scenario) -> Any:
+    """sheetmj's elastic step of the scenario's flex (:func:`sheetmj.flex_elastic.build_elastic`)."""
+    from .flex_elastic import build_elastic
+
+    f, s = sc.flex, sc.sheet
+    return build_elastic(
+        f.nx,
+        f.ny,
+        local_vertices(sc),
+        grid_triangles(f.nx, f.ny),
+        vertex_masses(sc),
+        young=f.young,
+        thickness=s.thickness,
+        poisson=f.poisson,
+        membrane=f.membrane,
+        damping=f.damping,
+        dt=sc.sim.dt,
+    )
 
 
 def build_flex_model(sc: Scenario, *, aero: bool = True) -> mujoco.MjModel:
     """The compiled flex scene of a scenario (its vertex dofs checked: 3i .. 3i + 2)."""
+    import warnings
+
     from .callback import LOCK
 
-    with LOCK:
+    with LOCK, warnings.catch_warnings():
+        # elasticity in the callback: MuJoCo warns that the flex has no passive forces of its own
+        warnings.filterwarnings("ignore", message=".*has no equality constraints or passive forces")
         m = build_flex_spec(sc, aero=aero).compile()
     dofs = m.body_dofadr[m.flex_vertbodyid[: m.flex_vertnum[0]]]
     if not (np.array_equal(dofs, 3 * np.arange(len(dofs))) and np.array_equal(m.jnt_qposadr, m.jnt_dofadr)):
@@ -184,8 +218,8 @@ class FlexPassive:
     loops (see :func:`flex_callback`).
     """
 
-    def __init__(self, sc: Scenario, m: mujoco.MjModel, kind: str = "native") -> None:
-        from . import flex_native
+    def __init__(self, sc: Scenario, m: mujoco.MjModel, kind: str = "native", *, aero: bool = True) -> None:
+        from . import flex_elastic, flex_native
         from .aero import numeric_data
 
         self.model = model_of(sc)
@@ -208,10 +242,22 @@ class FlexPassive:
         self.header = np.array(numeric_data(sc, self.model)[WIND : ADDED_INERTIA + 3], dtype=float)
         self.added = bool(np.any(self.header[8:14] != 0))
         self.scratch = (np.zeros(9), np.zeros(3), np.zeros(3))
+        self.aero = aero
+        self.elastic = elastic_of(sc) if sc.flex.integrator == "implicit" else None
+        if kind == "native":
+            self.elastic_forces, self.implicit_accel = flex_elastic.jitted()
+        else:
+            self.elastic_forces, self.implicit_accel = (
+                flex_elastic.elastic_forces,
+                flex_elastic.implicit_accel,
+            )
 
     def forces(self, x: Array, v: Array) -> Array:
-        """The vertex forces (nvert, 3) [N] at vertex positions x and velocities v (world)."""
+        """The aerodynamic vertex forces (nvert, 3) [N] at vertex positions x and velocities v
+        (world); zero with aero off."""
         frc = np.zeros_like(x)
+        if not self.aero:
+            return frc
         self.cell_loads(x, v, self.cells, self.p, self.wind, frc, *self.scratch)
         if self.whole_sheet or self.added:
             R, state = np.empty(9), np.empty(9)
@@ -224,22 +270,44 @@ class FlexPassive:
                 self.mean_loads(x, v, self.mass, frc, R, self.header)
         return frc
 
+    def implicit(self, m: mujoco.MjModel, x: Array, v: Array, frc: Array) -> Array:
+        """The forces [N] of sheetmj's linearly implicit step (flex.integrator = "implicit"),
+        given every other force frc (nvert, 3) [N] on the vertices: M a - M g
+        (:func:`sheetmj.flex_elastic.implicit_accel`); NaN if MuJoCo's timestep is not the
+        one the factor was built for."""
+        el, g = self.elastic, np.asarray(m.opt.gravity, dtype=float)
+        total = frc + self.mass[:, None] * g
+        self.elastic_forces(x, *el.kb, el.tri.tris, el.tri.dminv, el.tri.area, el.mu_t, el.lam_t, total)
+        R, state = np.empty(9), np.empty(9)
+        self.mean_state(x, v, self.mass, self.local, R, state)
+        acc = np.empty_like(x)
+        self.implicit_accel(
+            total, v, self.mass, R, *el.kb, *el.km, el.order, el.Lz, el.Lp, el.h + el.delta, acc
+        )
+        if abs(m.opt.timestep - el.h) > 1e-12 * el.h:
+            acc[:] = np.nan
+        return self.mass[:, None] * (acc - g)
+
     def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         x = np.ascontiguousarray(d.flexvert_xpos[: len(self.dofs)])
         v = np.ascontiguousarray(d.qvel[self.dofs])
-        d.qfrc_passive[self.dofs] += self.forces(x, v)
+        if self.elastic is None:
+            d.qfrc_passive[self.dofs] += self.forces(x, v)
+        else:
+            d.qfrc_passive[self.dofs] = self.implicit(m, x, v, self.forces(x, v) + d.qfrc_passive[self.dofs])
 
 
-def flex_callback(sc: Scenario, m: mujoco.MjModel, kind: str = "native") -> Any:
+def flex_callback(sc: Scenario, m: mujoco.MjModel, kind: str = "native", *, aero: bool = True) -> Any:
     """The passive callback of a flexible drop: "native", the C callback of
-    :mod:`sheetmj.flex_cfunc` (no GIL), or "python", :class:`FlexPassive` calling the same
-    compiled loops from Python."""
+    :mod:`sheetmj.flex_cfunc` (no GIL; what it does is in the model's numerics, aero
+    included), or "python", :class:`FlexPassive` calling the same compiled loops from
+    Python."""
     if kind == "native":
         from .flex_cfunc import flex_passive
 
         return flex_passive(model_of(sc))
     if kind == "python":
-        return FlexPassive(sc, m, "native")
+        return FlexPassive(sc, m, "native", aero=aero)
     raise UsageError(f"callback must be 'native' or 'python', got {kind!r}")
 
 
@@ -278,7 +346,7 @@ def simulate_flex(sc: Scenario, *, callback: str = "native", aero: bool = True) 
     d = mujoco.MjData(m)
     set_flex_state(m, d, sc)
     mujoco.mj_forward(m, d)
-    cb = flex_callback(sc, m, callback) if aero else None
+    cb = flex_callback(sc, m, callback, aero=aero) if aero or sc.flex.integrator == "implicit" else None
     dofs, mass, local = vertex_dofs(m), vertex_masses(sc), local_vertices(sc)
     n = len(dofs)
     rec = Recorder(sc, engine="mujoco", integrator="euler", columns=_columns(sc))
@@ -291,7 +359,9 @@ def simulate_flex(sc: Scenario, *, callback: str = "native", aero: bool = True) 
     unit = np.array([1.0, 0.0, 0.0, 0.0])  # replaced by the rows' quaternions, all at once, after
 
     def record(t: float) -> bool:
-        x, v = d.flexvert_xpos[:n].copy(), d.qvel[dofs].copy()
+        # a vertex is at its flat position plus its slides (the holder sits unrotated at the
+        # origin: build_flex_model checks the dofs), so no mj_kinematics is needed
+        x, v = local + d.qpos[dofs], d.qvel[dofs].copy()
         R9, state = np.empty(9), np.empty(9)
         state_of(x, v, mass, local, R9, state)
         if not rec.add(t, state[:3], state[3:6], unit, state[6:9]):
@@ -306,17 +376,17 @@ def simulate_flex(sc: Scenario, *, callback: str = "native", aero: bool = True) 
             rec.rows = [(*r[:3], q, *r[4:]) for r, q in zip(rec.rows, quats)]
 
     def stopped() -> bool:
+        z = vertices[-1][:, 2]
         if sc.sim.stop == "ground":
-            return bool(mass @ d.flexvert_xpos[:n, 2] / mass.sum() <= 0)
+            return bool(mass @ z / mass.sum() <= 0)
         if sc.sim.stop == "contact":
-            return bool(d.flexvert_xpos[:n, 2].min() <= 0)
+            return bool(z.min() <= 0)
         return False
 
     record(0.0)
     with installed(cb), quiet_warnings() as said:
         for k in range(1, sc.sim.n_steps + 1):
             mujoco.mj_step(m, d)
-            mujoco.mj_kinematics(m, d)  # flexvert_xpos of the state just stepped to
             t = k * sc.sim.dt
             bad = [w for w in _BAD if d.warning[w].number > 0]
             if bad or not record(t):
@@ -327,7 +397,9 @@ def simulate_flex(sc: Scenario, *, callback: str = "native", aero: bool = True) 
     fill_quats()
     traj = rec.trajectory()
     traj.data["MinZ"] = np.array(vertices)[:, :, 2].min(axis=1)  # the lowest vertex, not a box's corner
-    traj.meta.update(engine="flex", integrator=sc.flex.integrator, callback_kind=callback if aero else "none")
+    traj.meta.update(
+        engine="flex", integrator=sc.flex.integrator, callback_kind=callback if cb is not None else "none"
+    )
     return FlexRun(traj, np.array(vertices), grid_cells(sc.flex.nx, sc.flex.ny))
 
 
@@ -340,7 +412,13 @@ def _diverged(rec: Any, sc: Scenario, t: float, said: list[str], bad: list) -> E
     if sc.flex.integrator == "euler":
         cause = (
             f'flex.integrator = "euler" is explicit: sim.dt = {sc.sim.dt:g} s is likely too long for '
-            'the flex\'s stiffest mode; lower sim.dt or flex.membrane, or use "discrete"'
+            'the flex\'s stiffest mode; lower sim.dt or flex.membrane, or use "implicit"'
+        )
+    elif sc.flex.integrator == "implicit":
+        cause = (
+            'flex.integrator = "implicit" holds the membrane linearised in the sheet\'s mean frame: '
+            f"flex.membrane = {sc.flex.membrane:g} is likely too stiff for a bent sheet at sim.dt = "
+            f"{sc.sim.dt:g} s; lower flex.membrane or sim.dt"
         )
     else:
         cause = "lower sim.dt, or check the scenario's values"
@@ -509,47 +587,87 @@ def rigid_vertices(sc: Scenario, traj: Any) -> Array:
 
 
 def cantilever_sag(
-    nx: int, across: float, L: float = 0.05, *, span: str = "x", same_diagonal: bool = False
+    nx: int,
+    across: float,
+    L: float = 0.05,
+    *,
+    span: str = "x",
+    same_diagonal: bool = False,
+    integrator: str = "implicit",
 ) -> float:
     """Tip deflection / (q L^4 / 8 D) of a strip of nx vertices along its span and 3 across,
     clamped by its first two vertex rows (the clamp halfway between them), by a static solve
-    with MuJoCo's elastic stiffness (finite differences of qfrc_spring); across: the cells'
-    width over their length along the span [-]; L [m] the free length; E = 4 GPa, t = 0.1 mm,
-    nu = 0, 80 g/m^2. span: the grid's axis the strip spans ("x": vertex ix, "y": iy), the
-    triangles those of the sheet (:func:`grid_triangles`), or flexcomp's own (every cell split
-    along the same diagonal) with same_diagonal. A check of MuJoCo's elastic2d bending
-    against plate theory (docs/flex.md)."""
+    with the elastic stiffness (finite differences of the elastic forces); across: the
+    cells' width over their length along the span [-]; L [m] the free length; E = 4 GPa,
+    t = 0.1 mm, nu = 0, 80 g/m^2. span: the grid's axis the strip spans ("x": vertex ix,
+    "y": iy). integrator: "implicit", sheetmj's elasticity (the forces of
+    :func:`sheetmj.flex_elastic.elastic_forces`, as the drop computes them), or "discrete"
+    (either MuJoCo integrator: the same stiffness), MuJoCo's elastic2d (qfrc_spring), the
+    triangles those of the sheet (:func:`grid_triangles`) or flexcomp's own (every cell split
+    along the same diagonal) with same_diagonal. docs/flex.md, Checks."""
     E, t, rho_a = 4e9, 1e-4, 0.08
     h = L / (nx - 1.5)
     hy = across * h
     count, spacing = ([nx, 3], [h, hy]) if span == "x" else ([3, nx], [hy, h])
-    spec = mujoco.MjSpec()
-    body = spec.worldbody.add_body(name="s")
-    flex = body.make_flex(
-        name="s", type="grid", dim=2, dof="full", count=[*count, 1], spacing=[*spacing, h], mass=1.0
-    )
-    if not same_diagonal:
-        flex.elem = grid_triangles(*count).ravel().tolist()
-    flex.young, flex.poisson, flex.thickness, flex.elastic2d = E, 0.0, t, 3
     ids = np.arange(nx * 3).reshape(count)  # vertex_id: x-major
     along = ids if span == "x" else ids.T  # (nx along the span, 3 across)
-    for i in along[:2].ravel():
-        for j in list(spec.body(f"s_{i}").joints):
-            spec.delete(j)
-    m = spec.compile()
-    d = mujoco.MjData(m)
-    K, eps = np.zeros((m.nv, m.nv)), 1e-7
-    for i in range(m.nv):
-        for sign in (1, -1):
-            d.qpos[:] = 0
-            d.qpos[i] = sign * eps
-            mujoco.mj_forward(m, d)
-            K[:, i] -= sign * d.qfrc_spring / (2 * eps)
-    free = np.sort(along[2:].ravel())  # the free vertices in dof order: 3 dofs each
+    eps = 1e-7
+    if integrator == "implicit":
+        from .flex_elastic import build_elastic, elastic_forces
+
+        X, Y = np.meshgrid(np.arange(count[0]) * spacing[0], np.arange(count[1]) * spacing[1], indexing="ij")
+        local = np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], axis=1)
+        tris = grid_triangles(*count)
+        el = build_elastic(
+            *count,
+            local,
+            tris,
+            np.ones(len(local)),
+            young=E,
+            thickness=t,
+            poisson=0.0,
+            membrane=1e-4,
+            damping=0.0,
+            dt=1e-3,
+        )
+        nv = 3 * len(local)
+        K = np.zeros((nv, nv))
+        for i in range(nv):
+            for sign in (1, -1):
+                x = local.copy()
+                x.flat[i] += sign * eps
+                f = np.zeros_like(x)
+                elastic_forces(x, *el.kb, el.tri.tris, el.tri.dminv, el.tri.area, el.mu_t, el.lam_t, f)
+                K[:, i] -= sign * f.ravel() / (2 * eps)
+        free = np.sort(along[2:].ravel())
+        dof = np.ravel([[3 * v, 3 * v + 1, 3 * v + 2] for v in free])
+        K = K[np.ix_(dof, dof)]
+    else:
+        spec = mujoco.MjSpec()
+        body = spec.worldbody.add_body(name="s")
+        flex = body.make_flex(
+            name="s", type="grid", dim=2, dof="full", count=[*count, 1], spacing=[*spacing, h], mass=1.0
+        )
+        if not same_diagonal:
+            flex.elem = grid_triangles(*count).ravel().tolist()
+        flex.young, flex.poisson, flex.thickness, flex.elastic2d = E, 0.0, t, 3
+        for i in along[:2].ravel():
+            for j in list(spec.body(f"s_{i}").joints):
+                spec.delete(j)
+        m = spec.compile()
+        d = mujoco.MjData(m)
+        K = np.zeros((m.nv, m.nv))
+        for i in range(m.nv):
+            for sign in (1, -1):
+                d.qpos[:] = 0
+                d.qpos[i] = sign * eps
+                mujoco.mj_forward(m, d)
+                K[:, i] -= sign * d.qfrc_spring / (2 * eps)
+        free = np.sort(along[2:].ravel())  # the free vertices in dof order: 3 dofs each
     share = np.ones((nx - 2, 3))
     share[-1] *= 0.5
     share[:, [0, 2]] *= 0.5
-    load = np.zeros(m.nv)
+    load = np.zeros(len(K))
     row = {v: k for k, v in enumerate(free)}
     for (k, j), v in np.ndenumerate(along[2:]):
         load[3 * row[v] + 2] = -rho_a * 9.81 * h * hy * share[k, j]
@@ -558,29 +676,85 @@ def cantilever_sag(
     return tip / (rho_a * 9.81 * L**4 / (8 * E * t**3 / 12))
 
 
-def vacuum_energies(sc: Scenario, duration: float) -> Array:
-    """Total energy [J] of the flex falling without air, at every step up to ``duration`` [s]:
-    kinetic + gravity (sum m_i g z_i) + elastic, the elastic part the work of MuJoCo's
-    elastic forces (qfrc_spring) summed step by step by the trapezoid rule from 0 at the
-    flat start. Damping (flex.damping and the integrator's own) can only lower it."""
-    m = build_flex_model(sc)
+def elastic_energy(sc: Scenario, x: Array) -> float:
+    """sheetmj's elastic energy [J] (bending and membrane, flex.integrator = "implicit") of the
+    flex of ``sc`` at vertex positions x (nvert, 3) [m]."""
+    from .flex_elastic import jitted
+
+    el = _ELASTIC.get(id(sc))
+    if el is None or el[0] is not sc:
+        el = (sc, elastic_of(sc))
+        _ELASTIC.clear()
+        _ELASTIC[id(sc)] = el
+    e = el[1]
+    forces, _ = jitted()
+    return float(
+        forces(
+            np.ascontiguousarray(x),
+            *e.kb,
+            e.tri.tris,
+            e.tri.dminv,
+            e.tri.area,
+            e.mu_t,
+            e.lam_t,
+            np.zeros_like(x),
+        )
+    )
+
+
+_ELASTIC: dict[int, tuple[Scenario, Any]] = {}
+
+
+def vacuum_energies(sc: Scenario, duration: float, *, bend: float = 0.0) -> Array:
+    """Total energy [J] of the flex falling without air, at every step up to ``duration`` [s],
+    released as the scenario says plus, with ``bend`` [m/s], a bending velocity along the
+    normal of bend * (4 (u/w)^2 + 4 (v/h)^2) less its mass-weighted fit by a + b u + c v (no
+    rigid motion in it; u, v the flat coordinates, w, h the sheet's size), so that the
+    elasticity takes part:
+    kinetic + gravity (sum m_i g z_i) + elastic. The elastic part: under flex.integrator =
+    "implicit" sheetmj's elastic energy itself (:func:`elastic_energy`); under MuJoCo's
+    elasticity the work of MuJoCo's elastic forces (qfrc_spring) summed step by step by the
+    trapezoid rule from 0 at the flat start. Damping (flex.damping and the integrator's own)
+    can only lower it."""
+    from .callback import installed
+
+    m = build_flex_model(sc, aero=False)
     d = mujoco.MjData(m)
     set_flex_state(m, d, sc)
     mujoco.mj_forward(m, d)
     dofs, mass, g = vertex_dofs(m), vertex_masses(sc), sc.environment.gravity
     n = len(mass)
+    own = sc.flex.integrator == "implicit"
+    if bend:
+        local = local_vertices(sc)
+        R = euler_to_matrix(sc.initial.euler, sc.sim.euler_convention)
+        shape = 4 * (local[:, 0] / sc.sheet.width) ** 2 + 4 * (local[:, 1] / sc.sheet.height) ** 2
+        A = np.column_stack([np.ones(n), local[:, 0], local[:, 1]]) * np.sqrt(mass)[:, None]
+        shape -= (
+            np.column_stack([np.ones(n), local[:, 0], local[:, 1]])
+            @ np.linalg.lstsq(A, shape * np.sqrt(mass), rcond=None)[0]
+        )  # no translation or rotation in it
+        d.qvel[dofs] += bend * shape[:, None] * R[:, 2][None, :]
+        mujoco.mj_forward(m, d)
 
     def mechanical() -> float:
         v = d.qvel[dofs]
         return float(0.5 * np.sum(mass * np.sum(v * v, 1)) + g * mass @ d.flexvert_xpos[:n, 2])
 
-    elastic, out = 0.0, [mechanical()]
-    for _ in range(int(round(duration / sc.sim.dt))):
-        q0, f0 = d.qpos.copy(), d.qfrc_spring.copy()
-        mujoco.mj_step(m, d)
-        mujoco.mj_forward(m, d)
-        elastic -= 0.5 * float((f0 + d.qfrc_spring) @ (d.qpos - q0))
-        out.append(mechanical() + elastic)
+    elastic = 0.0
+
+    def stored() -> float:
+        return elastic_energy(sc, d.flexvert_xpos[:n]) if own else elastic
+
+    out = [mechanical() + stored()]
+    cb = flex_callback(sc, m, "native", aero=False) if own else None
+    with installed(cb):
+        for _ in range(int(round(duration / sc.sim.dt))):
+            q0, f0 = d.qpos.copy(), d.qfrc_spring.copy()
+            mujoco.mj_step(m, d)
+            mujoco.mj_forward(m, d)
+            elastic -= 0.5 * float((f0 + d.qfrc_spring) @ (d.qpos - q0))
+            out.append(mechanical() + stored())
     return np.array(out)
 
 

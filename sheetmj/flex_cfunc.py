@@ -8,6 +8,13 @@ found by the model's tag in its first entry, and the vertices' slide joints from
 qvel (the flex's vertex bodies sit at their flat positions in an unrotated holder, so a
 vertex is at its flat position plus its three qpos). One compiled callback per force model.
 
+Under ``flex.integrator = "implicit"`` the model also carries the numeric
+``sheetmj_flex_elastic`` (:meth:`sheetmj.flex_elastic.Elastic.flat`): the callback then adds
+sheetmj's elastic forces and gravity to the loads and writes, instead of adding, the forces
+of the linearly implicit step (:func:`sheetmj.flex_elastic.implicit_accel`), with MuJoCo's
+timestep and gravity read from the model (a timestep other than the one the factor was built
+for makes the forces NaN, which stops the drop).
+
     from sheetmj.callback import installed
     with installed(flex_passive(model)):       # model: the scenario's ForceModel
         mujoco.mj_step(m, d)                   # m built with the sheetmj_flex numeric
@@ -25,6 +32,7 @@ from numba import carray
 
 from .aero import ForceModel, numeric_data
 from .aero.header import ADDED_INERTIA, WIND
+from .flex_elastic import ELASTIC_HEAD, jitted
 from .flex_native import compiled
 from .native import _SIGNATURE, _as_pointer, field_offsets
 
@@ -33,8 +41,13 @@ if TYPE_CHECKING:
 
 #: The custom numeric that carries a flexible sheet's aerodynamics.
 NUMERIC = "sheetmj_flex"
-#: Its first entries: tag, nvert, ncell, whole_sheet, added mass (0/1), npar, qpos size.
-HEAD = 7
+#: Its first entries: tag, nvert, ncell, whole_sheet, added mass (0/1), npar, qpos size,
+#: aerodynamics on (0/1).
+HEAD = 8
+#: The custom numeric of sheetmj's own elasticity (flex.integrator = "implicit").
+ELASTIC_NUMERIC = "sheetmj_flex_elastic"
+#: Its first entry (a float no force model's flex tag takes: those are odd integers).
+ELASTIC_TAG = float(2**40)
 
 
 def flex_tag(model: ForceModel) -> float:
@@ -43,8 +56,9 @@ def flex_tag(model: ForceModel) -> float:
     return float(int.from_bytes(digest[:5], "little") | 1)
 
 
-def flex_numeric(sc: Scenario, dofs: np.ndarray) -> list[float]:
-    """The values of the ``sheetmj_flex`` numeric: HEAD, then dof addresses (nvert), masses
+def flex_numeric(sc: Scenario, dofs: np.ndarray, *, aero: bool = True) -> list[float]:
+    """The values of the ``sheetmj_flex`` numeric (aero: False, no aerodynamic loads, only
+    the elastic step if any): HEAD, then dof addresses (nvert), masses
     (nvert), flat positions (3 nvert), cells (4 ncell), wind (3), the cell's and the sheet's
     parameters (npar each) and the Kirchhoff header (14: wind, mass, inertia, gravity,
     added mass and inertia)."""
@@ -64,6 +78,7 @@ def flex_numeric(sc: Scenario, dofs: np.ndarray) -> list[float]:
         float(added),
         len(p_cell),
         int(np.max(dofs)) + 1,
+        float(aero),
     ]
     body = [
         *np.asarray(dofs, dtype=float),
@@ -84,14 +99,18 @@ _LOCK = threading.Lock()
 
 def _compile(model: ForceModel):
     cell_loads, mean_loads, mean_state, whole = compiled(model)
-    mo = field_offsets("mjModel", ("nnumeric", "numeric_adr", "numeric_size", "numeric_data"))
+    elastic_forces, implicit_accel = jitted()
+    mo = field_offsets("mjModel", ("nnumeric", "numeric_adr", "numeric_size", "numeric_data", "opt"))
+    oo = field_offsets("mjOption", ("timestep", "gravity"))
+    w_dt, w_grav = (mo["opt"] + oo["timestep"]) // 8, (mo["opt"] + oo["gravity"]) // 8
     do = field_offsets("mjData", ("qpos", "qvel", "qfrc_passive"))
     w_nn, w_adr, w_size, w_data = (
         mo[k] // 8 for k in ("nnumeric", "numeric_adr", "numeric_size", "numeric_data")
     )
     w_qpos, w_qvel, w_qfrc = (do[k] // 8 for k in ("qpos", "qvel", "qfrc_passive"))
-    model_words, data_words = max(mo.values()) // 8 + 1, max(do.values()) // 8 + 1
+    model_words, data_words = max(w_grav + 3, max(mo.values()) // 8 + 1), max(do.values()) // 8 + 1
     tag = flex_tag(model)
+    etag = ELASTIC_TAG
 
     def passive(m, d):
         mw = carray(m, (model_words,), np.int64)
@@ -100,15 +119,19 @@ def _compile(model: ForceModel):
         sizes = carray(_as_pointer(mw[w_size]), (nnumeric,), np.int32)
         adrs = carray(_as_pointer(mw[w_adr]), (nnumeric,), np.int32)
         adr = -1
+        eadr = -1
         for i in range(nnumeric):
-            if sizes[i] >= HEAD and carray(_as_pointer(mw[w_data] + 8 * adrs[i]), (1,), np.float64)[0] == tag:
+            first = carray(_as_pointer(mw[w_data] + 8 * adrs[i]), (1,), np.float64)[0]
+            if sizes[i] >= HEAD and first == tag:
                 adr = adrs[i]
-                break
+            elif sizes[i] > ELASTIC_HEAD and first == etag:
+                eadr = adrs[i]
         if adr < 0:
             return
         base = mw[w_data] + 8 * adr
         h = carray(_as_pointer(base), (HEAD,), np.float64)
         n, c, whole_on, added, npar, nq = int(h[1]), int(h[2]), h[3] != 0, h[4] != 0, int(h[5]), int(h[6])
+        aero_on = h[7] != 0
         k = HEAD
         dofs = carray(_as_pointer(base + 8 * k), (n,), np.float64)
         k += n
@@ -140,19 +163,67 @@ def _compile(model: ForceModel):
             for j in range(4):
                 cells[i, j] = int(cellf[i, j])
         frc = np.zeros((n, 3))
-        cell_loads(x, v, cells, p, wind, frc, np.empty(9), np.empty(3), np.empty(3))
-        if whole_on or added:
-            R = np.empty(9)
-            state = np.empty(9)
+        R = np.empty(9)
+        state = np.empty(9)
+        if aero_on:
+            cell_loads(x, v, cells, p, wind, frc, np.empty(9), np.empty(3), np.empty(3))
+        if eadr >= 0 or (aero_on and (whole_on or added)):
             mean_state(x, v, mass, local, R, state)
-            if whole_on:
-                whole(x, v, mass, local, cells, p, p_sheet, wind, frc, R, state)
-            if added:
-                mean_loads(x, v, mass, frc, R, kh)
+        if aero_on and whole_on:
+            whole(x, v, mass, local, cells, p, p_sheet, wind, frc, R, state)
+        if aero_on and added:
+            mean_loads(x, v, mass, frc, R, kh)
+        if eadr < 0:
+            for i in range(n):
+                a = int(dofs[i])
+                for j in range(3):
+                    qfrc[a + j] += frc[i, j]
+            return
+        # sheetmj's elasticity: the linearly implicit step (sheetmj.flex_elastic)
+        mf = carray(m, (model_words,), np.float64)
+        eb = mw[w_data] + 8 * eadr + 8  # after the tag
+        e = carray(_as_pointer(eb), (ELASTIC_HEAD,), np.float64)
+        ne, nt, nkb, nkm, rz, rp = int(e[0]), int(e[1]), int(e[2]), int(e[3]), int(e[4]), int(e[5])
+        mu_t, lam_t, h_step, delta = e[6], e[7], e[8], e[9]
+        k = ELASTIC_HEAD
+        kbp = carray(_as_pointer(eb + 8 * k), (ne + 1,), np.float64)
+        k += ne + 1
+        kbi = carray(_as_pointer(eb + 8 * k), (nkb,), np.float64)
+        k += nkb
+        kbv = carray(_as_pointer(eb + 8 * k), (nkb,), np.float64)
+        k += nkb
+        kmp = carray(_as_pointer(eb + 8 * k), (2 * ne + 1,), np.float64)
+        k += 2 * ne + 1
+        kmi = carray(_as_pointer(eb + 8 * k), (nkm,), np.float64)
+        k += nkm
+        kmv = carray(_as_pointer(eb + 8 * k), (nkm,), np.float64)
+        k += nkm
+        tris = carray(_as_pointer(eb + 8 * k), (nt, 3), np.float64)
+        k += 3 * nt
+        dminv = carray(_as_pointer(eb + 8 * k), (nt, 2, 2), np.float64)
+        k += 4 * nt
+        area = carray(_as_pointer(eb + 8 * k), (nt,), np.float64)
+        k += nt
+        order = carray(_as_pointer(eb + 8 * k), (ne,), np.float64)
+        k += ne
+        Lz = carray(_as_pointer(eb + 8 * k), (rz, ne), np.float64)
+        k += rz * ne
+        Lp = carray(_as_pointer(eb + 8 * k), (rp, 2 * ne), np.float64)
+        gx, gy, gz = mf[w_grav], mf[w_grav + 1], mf[w_grav + 2]
         for i in range(n):
             a = int(dofs[i])
-            for j in range(3):
-                qfrc[a + j] += frc[i, j]
+            frc[i, 0] += qfrc[a] + mass[i] * gx
+            frc[i, 1] += qfrc[a + 1] + mass[i] * gy
+            frc[i, 2] += qfrc[a + 2] + mass[i] * gz
+        elastic_forces(x, kbp, kbi, kbv, tris, dminv, area, mu_t, lam_t, frc)
+        acc = np.empty((n, 3))
+        implicit_accel(frc, v, mass, R, kbp, kbi, kbv, kmp, kmi, kmv, order, Lz, Lp, h_step + delta, acc)
+        stale = abs(mf[w_dt] - h_step) > 1e-12 * h_step  # the factor is for another step
+        for i in range(n):
+            a = int(dofs[i])
+            qfrc[a] = np.nan if stale else mass[i] * (acc[i, 0] - gx)
+            qfrc[a + 1] = np.nan if stale else mass[i] * (acc[i, 1] - gy)
+            qfrc[a + 2] = np.nan if stale else mass[i] * (acc[i, 2] - gz)
 
     return numba.cfunc(_SIGNATURE, error_model="numpy")(passive)
 

@@ -28,8 +28,11 @@ def _count(key: str, value: Any) -> int:
     return int(value)
 
 
-#: MuJoCo's integrators a flexible sheet may run under.
-INTEGRATORS = ("discrete", "euler")
+#: How a flexible sheet's elasticity is computed and stepped: "implicit", sheetmj's own plate
+#: bending and membrane stepped linearly implicitly (sheetmj.flex_elastic; MuJoCo's Euler
+#: moves the vertices); "discrete" and "euler", MuJoCo's own elastic2d under MuJoCo's
+#: integrator of that name.
+INTEGRATORS = ("implicit", "discrete", "euler")
 
 
 @dataclass(frozen=True)
@@ -39,18 +42,19 @@ class Flex:
     enabled: build the sheet as a flex (the sheet's width, height, thickness and mass stay
     those of ``[sheet]``). nx, ny: vertices along the width (body x) and the height (body
     y), each 2-200. young [Pa] and poisson [-]: the sheet's Young's modulus and Poisson's
-    ratio (MuJoCo's ``elastic2d = "both"``: membrane plus bending, D = E t^3 / (12 (1 -
-    nu^2))). damping [s]: MuJoCo's Rayleigh damping of the elasticity (stiffness-
-    proportional, >= 0). membrane [-]: the membrane (stretching) stiffness as a fraction of
-    E t, in (0, 1], with the bending rigidity D kept exact (:func:`elastic_constants`): MuJoCo's
-    discrete integrator damps a spinning flex in proportion to its membrane stiffness
-    (docs/flex.md), and a sheet of paper barely stretches either way. whole_sheet: add
-    the whole sheet's loads on its mean rigid motion less the cells' loads on that
-    motion (docs/flex.md; false: the cells' loads alone). integrator: MuJoCo's "discrete"
-    (implicit in the flex's stiffness: any sim.dt, but it damps rotation a little) or
-    "euler" (explicit: exact rotation, but sim.dt must resolve the stiffest mode, e.g.
-    0.5 ms for the a4-paper-flex grid; a step too long diverges, exit 3). Defaults: office paper, E = 4
-    GPa and nu = 0.3 (see docs/flex.md for the sources).
+    ratio (plate bending rigidity D = E t^3 / (12 (1 - nu^2))). damping [s]: Rayleigh
+    damping of the elasticity (stiffness-proportional, >= 0). membrane [-]: the membrane
+    (stretching) stiffness as a fraction of E t, in (0, 1], D kept exact: both steps
+    below hold a stiff membrane only approximately (docs/flex.md), and a sheet of paper
+    barely stretches either way. whole_sheet: add the whole sheet's loads on its mean
+    rigid motion less the cells' loads on that motion (docs/flex.md; false: the cells'
+    loads alone). integrator: "implicit" (the default: sheetmj's Kirchhoff plate bending
+    and St Venant-Kirchhoff membrane, stepped linearly implicitly in the sheet's mean frame,
+    :mod:`sheetmj.flex_elastic`; any sim.dt, rotation kept), or MuJoCo's own elastic2d under
+    MuJoCo's "discrete" integrator (implicit in the flex's stiffness, damps rotation a
+    little, slower) or "euler" (explicit: sim.dt must resolve the stiffest mode, e.g. 0.5
+    ms for the a4-paper-flex grid; a step too long diverges, exit 3). Defaults: office
+    paper, E = 4 GPa and nu = 0.3 (see docs/flex.md for the sources).
     """
 
     enabled: bool = False
@@ -61,7 +65,7 @@ class Flex:
     damping: float = 1.0e-4
     membrane: float = 1.0e-4
     whole_sheet: bool = True
-    integrator: str = "discrete"
+    integrator: str = "implicit"
 
     def __post_init__(self) -> None:
         from .errors import ScenarioError

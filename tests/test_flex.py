@@ -188,41 +188,128 @@ def test_mujoco_bending_is_the_plates_rigidity_on_interior_hinges(nx):
     assert energy == pytest.approx(continuum * (nx - 2) / (nx - 1), rel=1e-3)
 
 
+@pytest.mark.parametrize("across", [1.0, 0.5, 2.0])
 @pytest.mark.parametrize("span", ["x", "y"])
 @pytest.mark.parametrize("nx", [11, 21])
-def test_a_clamped_strip_of_long_cells_sags_as_euler_bernoulli_says(nx, span):
-    """sheetmj.flex.cantilever_sag: q L^4 / (8 D) within 5 %, for cells twice as long (along
-    the span) as wide, the strip spanning either grid axis."""
-    assert cantilever_sag(nx, across=0.5, span=span) == pytest.approx(1.0, rel=0.05)
+def test_a_clamped_strip_sags_as_euler_bernoulli_says(nx, span, across):
+    """sheetmj's elasticity (the default, flex.integrator = "implicit"): a strip clamped at
+    one end sags by q L^4 / (8 D) within 5 %, spanning either grid axis, for square cells and
+    for cells twice as long or twice as wide (the static solve differentiates the drop's own
+    elastic forces, sheetmj.flex.cantilever_sag)."""
+    assert cantilever_sag(nx, across=across, span=span) == pytest.approx(1.0, rel=0.05)
+
+
+def test_the_sag_converges_to_euler_bernoulli_as_the_grid_is_refined():
+    errors = [abs(cantilever_sag(nx, across=1.0) - 1) for nx in (6, 11, 21)]
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[2] < 0.005
+
+
+@pytest.mark.parametrize("span", ["x", "y"])
+@pytest.mark.parametrize("nx", [11, 21])
+def test_mujocos_bending_holds_euler_bernoulli_for_long_cells(nx, span):
+    """MuJoCo's elastic2d (flex.integrator = "discrete" or "euler"), the sheet's herringbone
+    triangles: within 5 % for cells twice as long (along the span) as wide, either axis."""
+    assert cantilever_sag(nx, across=0.5, span=span, integrator="discrete") == pytest.approx(1.0, rel=0.05)
 
 
 @pytest.mark.parametrize("nx", [11, 21])
-def test_a_clamped_strip_of_square_cells_along_x_sags_as_euler_bernoulli_says(nx):
-    """The sheet's herringbone triangles (sheetmj.flex.grid_triangles): a strip of square
-    cells spanning x sags by q L^4 / (8 D) within 5 %; flexcomp's own split (one diagonal for
-    every cell) sags more than 15 % too much, so the split is what fixes it."""
-    assert cantilever_sag(nx, across=1.0, span="x") == pytest.approx(1.0, rel=0.05)
-    assert cantilever_sag(nx, across=1.0, span="x", same_diagonal=True) > 1.15
+def test_mujocos_bending_of_square_cells_depends_on_the_triangles(nx):
+    """MuJoCo's elastic2d is a hinge energy on the triangles' shared edges: with the
+    herringbone split a strip of square cells spanning x sags within 5 % of q L^4 / (8 D),
+    one spanning y more than 10 % too much, and flexcomp's own split (every cell along the
+    same diagonal) more than 15 % too much along x: why the default is sheetmj's own."""
+    assert cantilever_sag(nx, across=1.0, span="x", integrator="discrete") == pytest.approx(1.0, rel=0.05)
+    assert cantilever_sag(nx, across=1.0, span="y", integrator="discrete") > 1.1
+    assert cantilever_sag(nx, across=1.0, span="x", same_diagonal=True, integrator="discrete") > 1.15
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="a strip of square cells spanning y (across the herringbone rows) sags 15-17 % too much",
-)
-@pytest.mark.parametrize("nx", [11, 21])
-def test_a_clamped_strip_of_square_cells_along_y_sags_as_euler_bernoulli_says(nx):
-    assert cantilever_sag(nx, across=1.0, span="y") == pytest.approx(1.0, rel=0.05)
+@pytest.mark.parametrize("nu", [0.0, 0.3])
+def test_the_bending_matrix_has_the_plates_energy_for_uniform_curvature_and_twist(nu):
+    """sheetmj.flex_elastic.bending_matrix: x_z = kappa u^2 / 2 has D kappa^2 / 2 per area
+    over the interior columns (the half-cells at the free edges carry none), x_z = tau u v
+    has D (1 - nu) tau^2 per area over the whole sheet (Kirchhoff's twist term), and rigid
+    and flat affine motions cost nothing."""
+    from sheetmj.flex_elastic import bending_matrix
+
+    nx, ny, du, dv, D = 7, 5, 0.02, 0.03, 0.37
+    K = bending_matrix(nx, ny, du, dv, D, nu).toarray()
+    u, v = np.divmod(np.arange(nx * ny), ny)
+    u, v = u * du, v * dv
+    kappa, tau = 3.0, 2.0
+    w = kappa * u**2 / 2
+    assert 0.5 * w @ K @ w == pytest.approx(0.5 * D * kappa**2 * (nx - 2) * du * (ny - 1) * dv, rel=1e-12)
+    w = tau * u * v
+    assert 0.5 * w @ K @ w == pytest.approx(D * (1 - nu) * tau**2 * (nx - 1) * du * (ny - 1) * dv, rel=1e-12)
+    for w in (np.ones_like(u), u, v, 2 * u - 3 * v + 1):
+        assert np.allclose(K @ w, 0, atol=1e-9 * np.abs(K).max())
 
 
-def test_without_air_the_total_energy_does_not_rise():
+def test_a_free_strip_rings_at_the_free_free_beams_first_frequency():
+    """End to end through MuJoCo's stepping and the implicit callback: a 30 cm paper strip
+    (nu = 0, no gravity, no air) started in its first bending mode oscillates at
+    22.373 sqrt(D / (rho t L^4)) (Euler-Bernoulli, free-free) within 2 %."""
+    from sheetmj.callback import installed
+    from sheetmj.flex import flex_callback, mean_frame
+
+    sc = load_scenario(
+        "a4-paper-flex",
+        [
+            "sheet.width=0.3",
+            "sheet.height=0.03",
+            "sheet.mass=0.00072",
+            "flex.nx=31",
+            "flex.ny=3",
+            "flex.poisson=0",
+            "flex.damping=0",
+            "environment.gravity=0",
+            "sim.dt=0.0005",
+        ],
+    )
+    m = build_flex_model(sc, aero=False)
+    d = mujoco.MjData(m)
+    set_flex_state(m, d, sc)
+    local, mass, dofs = local_vertices(sc), vertex_masses(sc), vertex_dofs(m)
+    L = 0.3
+    beta = 4.7300407 / L
+    s = local[:, 0] + L / 2
+    sigma = (np.cosh(beta * L) - np.cos(beta * L)) / (np.sinh(beta * L) - np.sin(beta * L))
+    shape = np.cosh(beta * s) + np.cos(beta * s) - sigma * (np.sinh(beta * s) + np.sin(beta * s))
+    d.qpos[dofs[:, 2]] += 1e-4 * shape
+    mujoco.mj_forward(m, d)
+    tip = []
+    with installed(flex_callback(sc, m, "native", aero=False)):
+        for _ in range(2000):
+            mujoco.mj_step(m, d)
+            mujoco.mj_kinematics(m, d)
+            x = d.flexvert_xpos[: len(local)]
+            R, c = mean_frame(x, local, mass), mass @ x / mass.sum()
+            tip.append(((x - c - local @ R.T) @ R[:, 2])[-1])
+    tip = np.array(tip)
+    ups = np.flatnonzero((tip[:-1] < 0) & (tip[1:] >= 0))
+    period = (ups[-1] - ups[0]) / (len(ups) - 1) * sc.sim.dt
+    D = 4e9 * 1e-4**3 / 12
+    omega = 22.373 * np.sqrt(D / (0.08 * L**4))
+    assert 2 * np.pi / period == pytest.approx(omega, rel=0.02)
+
+
+@pytest.mark.parametrize("integrator", ["implicit", "discrete"])
+def test_without_air_the_total_energy_does_not_rise(integrator):
     """Kinetic + gravity + elastic energy of a tilted, spinning flex falling in vacuum
-    (sheetmj.flex.vacuum_energies) does not rise."""
+    (sheetmj.flex.vacuum_energies) does not rise, under sheetmj's elasticity and MuJoCo's."""
     from sheetmj.flex import vacuum_energies
 
-    sc = _small("plate", "initial.omega=[1.0, 2.0, 0.5]", "initial.euler_deg=[0, 30, 10]")
-    energies = vacuum_energies(sc, 0.4)
+    sc = _small(
+        "plate",
+        "initial.omega=[1.0, 2.0, 0.5]",
+        "initial.euler_deg=[0, 30, 10]",
+        f'flex.integrator="{integrator}"',
+    )
+    energies = vacuum_energies(sc, 0.4, bend=0.2)
     assert np.all(np.diff(energies) <= 1e-12 * energies[0])
     assert energies[-1] < energies[0]
+    flat = vacuum_energies(sc, 0.4)
+    assert energies[0] - flat[0] > 1e-6  # the kick's kinetic energy is in it
 
 
 # --------------------------------------------------------------------------- drops and scenarios
@@ -326,13 +413,18 @@ def test_render_draws_a_flexible_drop_from_its_vertices(tmp_path):
     assert (out / "v.mp4").stat().st_size > 0
 
 
-def test_the_c_callback_adds_what_the_python_reference_computes():
-    """sheetmj.flex_cfunc's C callback (no GIL) adds to qfrc_passive the plain-Python loops'
-    vertex forces, to round-off, on a bent, moving sheet in a wind (plate: added mass on)."""
+@pytest.mark.parametrize("integrator", ["implicit", "discrete"])
+def test_the_c_callback_adds_what_the_python_reference_computes(integrator):
+    """sheetmj.flex_cfunc's C callback (no GIL) gives the plain-Python loops' vertex forces,
+    to round-off, on a bent, moving sheet in a wind (plate: added mass on): added to
+    qfrc_passive under MuJoCo's elasticity, and under sheetmj's the implicit step's forces
+    that replace it."""
     from sheetmj.callback import installed
     from sheetmj.flex import flex_callback
 
-    sc = _small("plate", "initial.euler_deg=[0,20,10]", "initial.omega=[1,2,3]")
+    sc = _small(
+        "plate", "initial.euler_deg=[0,20,10]", "initial.omega=[1,2,3]", f'flex.integrator="{integrator}"'
+    )
     m = build_flex_model(sc)
     d = mujoco.MjData(m)
     set_flex_state(m, d, sc)
@@ -343,8 +435,13 @@ def test_the_c_callback_adds_what_the_python_reference_computes():
     without = d.qfrc_passive.copy()
     with installed(flex_callback(sc, m, "native")):
         mujoco.mj_forward(m, d)
-    ref = FlexPassive(sc, m, "python").forces(d.flexvert_xpos.copy(), d.qvel[vertex_dofs(m)].copy())
-    assert np.allclose(d.qfrc_passive - without, ref.ravel(), rtol=1e-12, atol=1e-15)
+    py, x, v = FlexPassive(sc, m, "python"), d.flexvert_xpos.copy(), d.qvel[vertex_dofs(m)].copy()
+    ref = py.forces(x, v)
+    if integrator == "implicit":
+        ref = py.implicit(m, x, v, ref + without.reshape(-1, 3))
+        assert np.allclose(d.qfrc_passive, ref.ravel(), rtol=1e-10, atol=1e-13)
+    else:
+        assert np.allclose(d.qfrc_passive - without, ref.ravel(), rtol=1e-12, atol=1e-15)
 
 
 def test_the_c_callback_runs_in_mujoco_batch_as_drop_by_drop():
@@ -376,3 +473,32 @@ def test_the_c_callback_runs_in_mujoco_batch_as_drop_by_drop():
             d.qpos[:], d.qvel[:] = q, v
             mujoco.mj_step(m, d, 30)
             assert np.array_equal(b.qpos[k], d.qpos)
+
+
+def test_the_implicit_step_keeps_a_free_spin():
+    """flex.integrator = "implicit": the stiffness annihilates rigid velocities, so a 3 rad/s
+    spin in vacuum keeps 3 rad/s to 0.1 % over 0.5 s at the preset's 2 ms (MuJoCo's discrete
+    integrator, damping rotation through its membrane stiffness, keeps less)."""
+    sets = ["initial.omega=[0,3,0]", "sim.duration=0.5", 'sim.stop="duration"', "environment.gravity=0"]
+    run = simulate_flex(_small("plate", *sets), aero=False)
+    assert run.trajectory["Omega_y"][-1] == pytest.approx(3.0, rel=1e-3)
+    mj = simulate_flex(_small("plate", *sets, 'flex.integrator="discrete"'), aero=False)
+    assert mj.trajectory["Omega_y"][-1] < run.trajectory["Omega_y"][-1]
+
+
+def test_the_implicit_callback_refuses_a_timestep_it_was_not_built_for():
+    """The implicit step's factor holds h (h + damping): with MuJoCo's timestep changed after
+    the build, the C callback's forces are NaN (so a drop stops) rather than wrong."""
+    from sheetmj.callback import installed
+    from sheetmj.flex import flex_callback
+
+    sc = _small("plate")
+    m = build_flex_model(sc)
+    d = mujoco.MjData(m)
+    set_flex_state(m, d, sc)
+    with installed(flex_callback(sc, m, "native")):
+        mujoco.mj_forward(m, d)
+        assert np.all(np.isfinite(d.qfrc_passive))
+        m.opt.timestep = 2 * sc.sim.dt
+        mujoco.mj_forward(m, d)
+    assert np.all(np.isnan(d.qfrc_passive[vertex_dofs(m)]))
