@@ -348,7 +348,6 @@ def simulate_flex(sc: Scenario, *, callback: str = "native", aero: bool = True) 
     mujoco.mj_forward(m, d)
     cb = flex_callback(sc, m, callback, aero=aero) if aero or sc.flex.integrator == "implicit" else None
     dofs, mass, local = vertex_dofs(m), vertex_masses(sc), local_vertices(sc)
-    n = len(dofs)
     rec = Recorder(sc, engine="mujoco", integrator="euler", columns=_columns(sc))
     vertices: list[Array] = []
 
