@@ -675,33 +675,18 @@ def cantilever_sag(
     return tip / (rho_a * 9.81 * L**4 / (8 * E * t**3 / 12))
 
 
-def elastic_energy(sc: Scenario, x: Array) -> float:
+def elastic_energy(sc: Scenario, x: Array, elastic: Any = None) -> float:
     """sheetmj's elastic energy [J] (bending and membrane, flex.integrator = "implicit") of the
-    flex of ``sc`` at vertex positions x (nvert, 3) [m]."""
+    flex of ``sc`` at vertex positions x (nvert, 3) [m]; elastic: :func:`elastic_of` ``(sc)``
+    if already built."""
     from .flex_elastic import jitted
 
-    el = _ELASTIC.get(id(sc))
-    if el is None or el[0] is not sc:
-        el = (sc, elastic_of(sc))
-        _ELASTIC.clear()
-        _ELASTIC[id(sc)] = el
-    e = el[1]
+    e = elastic if elastic is not None else elastic_of(sc)
     forces, _ = jitted()
+    frc = np.zeros_like(x)
     return float(
-        forces(
-            np.ascontiguousarray(x),
-            *e.kb,
-            e.tri.tris,
-            e.tri.dminv,
-            e.tri.area,
-            e.mu_t,
-            e.lam_t,
-            np.zeros_like(x),
-        )
+        forces(np.ascontiguousarray(x), *e.kb, e.tri.tris, e.tri.dminv, e.tri.area, e.mu_t, e.lam_t, frc)
     )
-
-
-_ELASTIC: dict[int, tuple[Scenario, Any]] = {}
 
 
 def vacuum_energies(sc: Scenario, duration: float, *, bend: float = 0.0) -> Array:
@@ -742,8 +727,10 @@ def vacuum_energies(sc: Scenario, duration: float, *, bend: float = 0.0) -> Arra
 
     elastic = 0.0
 
+    built = elastic_of(sc) if own else None
+
     def stored() -> float:
-        return elastic_energy(sc, d.flexvert_xpos[:n]) if own else elastic
+        return elastic_energy(sc, d.flexvert_xpos[:n], built) if own else elastic
 
     out = [mechanical() + stored()]
     cb = flex_callback(sc, m, "native", aero=False) if own else None

@@ -65,8 +65,9 @@ def test_flex_checks_rigid_limit_and_spin_hold_on_a_coarse_grid():
 
 def test_flex_demos_fall_as_docs_flex_says():
     """docs/flex.md's demo sentences: the report's PET sheet does not bend and lands beside the
-    rigid one; the paper strip's spin stops within 0.2 s while it bows by over 5 mm, then it
-    glides over a metre."""
+    rigid one; A4 released flat bends by a few millimetres about half a second in and slides
+    off sideways, tilted by under 2 mm; the paper strip's spin stops within 0.2 s while it
+    bows by over 5 mm, then it glides over a metre."""
     from sheetmj.engines import simulate
     from sheetmj.flex import bending_amplitude, rigid_twin, simulate_flex
     from sheetmj.scenario import load_scenario
@@ -80,7 +81,17 @@ def test_flex_demos_fall_as_docs_flex_says():
     )
     assert np.hypot(*landing) < 0.01
 
-    preset, sets = _script("flex_demos").DEMOS["strip_tumbling"]
+    demos = _script("flex_demos").DEMOS
+    for name, (low, high) in (("a4_flat", (0.003, 0.006)), ("a4_tilted", (0.0, 0.002))):
+        sc = load_scenario(*demos[name])
+        run = simulate_flex(sc)
+        amp = bending_amplitude(sc, run)
+        assert low < amp.max() < high, name  # a4_flat: "up to 4.3 mm"; a4_tilted: "at most 0.9 mm"
+        if name == "a4_flat":
+            assert 0.3 < run.trajectory.t[np.argmax(amp)] < 0.8  # "at 0.52 s"
+            assert np.ptp(run.trajectory["PosY"]) > 0.3  # it slides off sideways
+
+    preset, sets = demos["strip_tumbling"]
     sc = load_scenario(preset, sets)
     run = simulate_flex(sc)
     t = run.trajectory
