@@ -80,6 +80,12 @@ def build_flex_spec(sc: Scenario, *, aero: bool = True) -> mujoco.MjSpec:
     check_flex(sc)
     f, s, env = sc.flex, sc.sheet, sc.environment
     spec = mujoco.MjSpec.from_file(str(models_dir() / "scene.xml"))
+    closeup = spec.camera("closeup")  # the rigid sheet's: kept on the holder (below)
+    cam_pos, cam_mode, cam_xyaxes = (
+        np.array(closeup.pos),
+        closeup.mode,
+        list(closeup.alt.xyaxes),
+    )  # sheet.xml: xyaxes
     spec.delete(spec.body(SHEET))
     opt = spec.option
     opt.timestep = sc.sim.dt
@@ -92,6 +98,16 @@ def build_flex_spec(sc: Scenario, *, aero: bool = True) -> mujoco.MjSpec:
     opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     opt.density, opt.viscosity, opt.wind = 0.0, 0.0, [0.0, 0.0, 0.0]
     holder = spec.worldbody.add_body(name=SHEET)  # at the origin, unrotated: slides along world axes
+    # the viewer's camera: "trackcom" on the holder follows the vertices' centre of mass (its
+    # subtree), moved out for bigger sheets as sheetmj.drawing.render_model moves the rigid one's
+    from .drawing import REPORT_HALF_DIAGONAL
+
+    holder.add_camera(
+        name="closeup",
+        mode=cam_mode,
+        pos=cam_pos * (np.hypot(s.width, s.height) / 2 / REPORT_HALF_DIAGONAL),
+        xyaxes=cam_xyaxes,
+    )
     dx, dy = s.width / (f.nx - 1), s.height / (f.ny - 1)
     flex = holder.make_flex(
         name=SHEET,
@@ -339,75 +355,122 @@ def simulate_flex(sc: Scenario, *, callback: str = "native", aero: bool = True) 
     the rows so far) if MuJoCo warns or the state turns non-finite.
     """
     from .callback import installed
-    from .engines.base import Recorder
-    from .engines.mujoco_engine import _BAD, quiet_warnings
+    from .engines.mujoco_engine import quiet_warnings
 
     m = build_flex_model(sc, aero=aero)
     d = mujoco.MjData(m)
     set_flex_state(m, d, sc)
     mujoco.mj_forward(m, d)
     cb = flex_callback(sc, m, callback, aero=aero) if aero or sc.flex.integrator == "implicit" else None
-    dofs, mass, local = vertex_dofs(m), vertex_masses(sc), local_vertices(sc)
-    rec = Recorder(sc, engine="mujoco", integrator="euler", columns=_columns(sc))
-    vertices: list[Array] = []
-
-    from . import flex_native
-
-    state_of = flex_native._jit_mean_state()
-    rotations: list[Array] = []
-    unit = np.array([1.0, 0.0, 0.0, 0.0])  # replaced by the rows' quaternions, all at once, after
-
-    def record(t: float) -> bool:
-        # a vertex is at its flat position plus its slides (the holder sits unrotated at the
-        # origin: build_flex_model checks the dofs), so no mj_kinematics is needed
-        x, v = local + d.qpos[dofs], d.qvel[dofs].copy()
-        R9, state = np.empty(9), np.empty(9)
-        state_of(x, v, mass, local, R9, state)
-        if not rec.add(t, state[:3], state[3:6], unit, state[6:9]):
-            return False
-        vertices.append(x)
-        rotations.append(R9.reshape(3, 3))
-        return True
-
-    def fill_quats() -> None:
-        if rec.rows:
-            quats = matrix_to_quat(np.array(rotations))
-            rec.rows = [(*r[:3], q, *r[4:]) for r, q in zip(rec.rows, quats)]
-
-    def stopped() -> bool:
-        z = vertices[-1][:, 2]
-        if sc.sim.stop == "ground":
-            return bool(mass @ z / mass.sum() <= 0)
-        if sc.sim.stop == "contact":
-            return bool(z.min() <= 0)
-        return False
-
-    record(0.0)
+    rec = FlexRecord(sc, m)
+    rec.record(d, 0.0)
     with installed(cb), quiet_warnings() as said:
         for k in range(1, sc.sim.n_steps + 1):
             mujoco.mj_step(m, d)
             t = k * sc.sim.dt
-            bad = [w for w in _BAD if d.warning[w].number > 0]
-            if bad or not record(t):
-                fill_quats()
-                raise _diverged(rec, sc, t, said, bad)
-            if stopped():
+            if not rec.stepped(d, t):
+                raise rec.diverged(t, said)
+            if rec.stopped():
                 break
-    fill_quats()
-    traj = rec.trajectory()
-    traj.data["MinZ"] = np.array(vertices)[:, :, 2].min(axis=1)  # the lowest vertex, not a box's corner
-    traj.meta.update(
-        engine="flex", integrator=sc.flex.integrator, callback_kind=callback if cb is not None else "none"
-    )
-    return FlexRun(traj, np.array(vertices), grid_cells(sc.flex.nx, sc.flex.ny))
+    return rec.run(callback_kind=callback if cb is not None else "none")
 
 
-def _diverged(rec: Any, sc: Scenario, t: float, said: list[str], bad: list) -> Exception:
+class FlexRecord:
+    """The rows of a flexible drop, step by step, with its divergence checks and stop rule:
+    one rule for :func:`simulate_flex` and the viewer (:class:`sheetmj.flex_view.FlexLive`).
+
+    A row is the mean motion of the vertices (centre of mass, best-fit rotation and rates,
+    :mod:`sheetmj.flex_native`'s mean state) through the engines' Recorder (its finiteness
+    check and stability guard), and the vertices themselves (nvert, 3) [m].
+
+        rec = FlexRecord(sc, m); rec.record(d, 0.0)
+        mujoco.mj_step(m, d)
+        if not rec.stepped(d, sc.sim.dt): raise rec.diverged(sc.sim.dt, said)
+    """
+
+    def __init__(self, sc: Scenario, m: mujoco.MjModel) -> None:
+        from . import flex_native
+        from .engines.base import Recorder
+
+        self.sc = sc
+        self.dofs, self.mass, self.local = vertex_dofs(m), vertex_masses(sc), local_vertices(sc)
+        self.rec = Recorder(sc, engine="mujoco", integrator="euler", columns=_columns(sc))
+        self.vertices: list[Array] = []
+        self.rotations: list[Array] = []
+        self.bad: list = []  # the MuJoCo warnings that stopped it
+        self._filled = False  # the rows' quaternions are in
+        self._state_of = flex_native._jit_mean_state()
+
+    def record(self, d: mujoco.MjData, t: float) -> bool:
+        """Record the state of d at t [s]; False (nothing recorded) if it is not finite or
+        breaks the guard."""
+        # a vertex is at its flat position plus its slides (the holder sits unrotated at the
+        # origin: build_flex_model checks the dofs), so no mj_kinematics is needed
+        x, v = self.local + d.qpos[self.dofs], d.qvel[self.dofs].copy()
+        R9, state = np.empty(9), np.empty(9)
+        self._state_of(x, v, self.mass, self.local, R9, state)
+        unit = np.array([1.0, 0.0, 0.0, 0.0])  # replaced by the rows' quaternions, all at once, in run()
+        if not self.rec.add(t, state[:3], state[3:6], unit, state[6:9]):
+            return False
+        self.vertices.append(x)
+        self.rotations.append(R9.reshape(3, 3))
+        return True
+
+    def stepped(self, d: mujoco.MjData, t: float) -> bool:
+        """After the step to t [s]: record it; False where it cannot be trusted (a MuJoCo
+        warning of :data:`sheetmj.engines.policy.BAD_WARNINGS`, a non-finite state, the guard)."""
+        from .engines.policy import BAD_WARNINGS
+
+        self.bad = [w for w in BAD_WARNINGS if d.warning[w].number > 0]
+        return not self.bad and self.record(d, t)
+
+    def stopped(self) -> bool:
+        """sim.stop on the last row: "ground" the centre of mass at z <= 0, "contact" the
+        lowest vertex, "duration" never."""
+        z = self.vertices[-1][:, 2]
+        if self.sc.sim.stop == "ground":
+            return bool(self.mass @ z / self.mass.sum() <= 0)
+        if self.sc.sim.stop == "contact":
+            return bool(z.min() <= 0)
+        return False
+
+    def _fill_quats(self) -> None:
+        if self.rec.rows and not self._filled:
+            quats = matrix_to_quat(np.array(self.rotations))
+            self.rec.rows = [(*r[:3], q, *r[4:]) for r, q in zip(self.rec.rows, quats)]
+            self._filled = True
+
+    def diverged(self, t: float, said: list[str]) -> Exception:
+        """The DivergenceError of the step to t [s] (said: MuJoCo's warning texts), with the
+        rows so far."""
+        self._fill_quats()
+        return _diverged(self.rec, self.sc, t, self.why(said))
+
+    def why(self, said: list[str]) -> str:
+        """What broke the last step (said: MuJoCo's warning texts, if collected)."""
+        if self.bad:
+            return f"MuJoCo: {said[-1] if said else mujoco.mjtWarning(self.bad[0]).name}"
+        return self.rec.broke or "the state turned non-finite"
+
+    def run(self, *, callback_kind: str) -> FlexRun:
+        """The rows as a FlexRun (MinZ the lowest vertex)."""
+        self._fill_quats()
+        traj = self.rec.trajectory()
+        traj.data["MinZ"] = np.array(self.vertices)[:, :, 2].min(axis=1)  # not a box's corner
+        traj.meta.update(engine="flex", integrator=self.sc.flex.integrator, callback_kind=callback_kind)
+        return FlexRun(traj, np.array(self.vertices), grid_cells(self.sc.flex.nx, self.sc.flex.ny))
+
+
+def _diverged(rec: Any, sc: Scenario, t: float, why: str) -> Exception:
     """The DivergenceError of a flexible drop: what broke, the likely cause, the rows so far."""
     from .errors import DivergenceError
 
-    why = f"MuJoCo: {said[-1] if said else mujoco.mjtWarning(bad[0]).name}" if bad else rec.broke
-    why = why or "the state turned non-finite"
+    traj = rec.trajectory(complete=False) if rec.rows else None
+    return DivergenceError(f"simulation diverged at t = {t:.6g} s ({why}); {divergence_cause(sc)}", traj)
+
+
+def divergence_cause(sc: Scenario) -> str:
+    """The likely cause of a flexible drop's divergence, and what to change."""
     if sc.flex.integrator == "euler":
         cause = (
             f'flex.integrator = "euler" is explicit: sim.dt = {sc.sim.dt:g} s is likely too long for '
@@ -421,8 +484,7 @@ def _diverged(rec: Any, sc: Scenario, t: float, said: list[str], bad: list) -> E
         )
     else:
         cause = "lower sim.dt, or check the scenario's values"
-    traj = rec.trajectory(complete=False) if rec.rows else None
-    return DivergenceError(f"simulation diverged at t = {t:.6g} s ({why}); {cause}", traj)
+    return cause
 
 
 def _columns(sc: Scenario):
