@@ -468,12 +468,15 @@ def view(
     slowmo: float = 1.0,
     label: str | None = None,
     display_checked: bool = False,
+    vertices: tuple[NDArray, NDArray] | None = None,
 ) -> str:
     """Open MuJoCo's viewer on a drop until its window closes; returns the source's status.
 
     traj: a recorded trajectory to replay, or None to simulate live with the mujoco engine
     (integrator, callback as for that engine). slowmo: wall seconds per simulated second.
-    display_checked: :func:`check_display` has already passed.
+    display_checked: :func:`check_display` has already passed. A flexible sheet
+    (flex.enabled): :mod:`sheetmj.flex_view`'s sources, vertices (t [s], (rows, nvert, 3)
+    [m]) those of traj's rows (``sheetmj drop --vertices``).
     """
     clock_speed = check_slowmo(slowmo)
     if not display_checked:
@@ -484,9 +487,14 @@ def view(
     from .callback import installed
     from .engines.mujoco_engine import quiet_warnings
 
-    if traj is None:
+    source: Source
+    if sc.flex.enabled:
+        from .flex_view import flex_source
+
+        source, cb = flex_source(sc, traj, vertices, callback=callback, label=label)
+    elif traj is None:
         live = Live(sc, integrator, label=label or f"mujoco {integrator}, live")
-        source: Source = live
+        source = live
         cb = live.callback(callback)
     else:
         source, cb = Replay(sc, traj, label=label or "replay"), None

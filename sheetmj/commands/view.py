@@ -3,6 +3,7 @@
 sheetmj view report                    # live: MuJoCo steps the sheet in the window
 sheetmj view report --engine rigid     # simulate with rigid, then replay
 sheetmj view --csv out/trajectory.csv --slowmo 4
+sheetmj view a4-paper-flex             # a flexible sheet, live (sheetmj.flex_view)
 """
 
 from __future__ import annotations
@@ -12,7 +13,6 @@ from pathlib import Path
 
 from ..engines import check_engine, check_options
 from ..errors import DivergenceError, UsageError
-from ..flex_section import refuse_flexible
 from ..scenario import load_scenario
 from .common import add_engine_args, add_scenario_args, info, scenario_name
 
@@ -27,6 +27,11 @@ velocity arrow (|v| x 0.05 s) and the time, height and speed shown in the window
   another engine, or --replay: the drop is simulated first, then replayed.
   --csv TRAJ.csv: replay an existing trajectory (the sheet's size from SCENARIO, else from
       the scenario.toml beside the CSV, else the report preset).
+
+A flexible sheet (flex.enabled) is shown bending, drawn as MuJoCo draws a flex: live, the
+flexible drop's model stepped in the window (engine mujoco only; its integrator is
+flex.integrator), --replay, or --csv DIR/trajectory.csv with the DIR/vertices.npz that
+'sheetmj drop --vertices' wrote (refused in one line without it).
 
 --slowmo X plays X wall seconds per simulated second (default 1: real time). Keys:
 Space pause / resume, Home restart, Up / Down twice / half as fast; MuJoCo's own keys
@@ -76,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
         return view_scene(args)
     check_slowmo(args.slowmo)
     sc = load_scenario(scenario_name(args), args.overrides)
-    refuse_flexible(sc, "view", "use sheetmj drop --video, which draws the bent sheet")
+    if sc.flex.enabled:  # the bent sheet: sheetmj.flex_view
+        return _run_flex(args, sc)
     integrator = check_engine(args.engine, args.integrator)
     options = {"callback": args.callback} if args.callback is not None else {}
     check_options(args.engine, integrator, options)
@@ -121,4 +127,44 @@ def run(args: argparse.Namespace) -> int:
             f"the simulation diverged after t = {traj.t[-1]:.6g} s (the viewer "
             f"showed the rows up to the last finite state); {hint}"
         )
+    return 0
+
+
+def _run_flex(args: argparse.Namespace, sc) -> int:
+    """A flexible sheet: live (MuJoCo steps the flex), --replay (simulate_flex, then replay) or
+    --csv (its trajectory.csv with the vertices.npz of drop --vertices beside it)."""
+    from ..flex import divergence_cause
+    from ..flex_view import check_flex_view, read_vertices
+    from ..viewer import check_display, view
+
+    check_flex_view(args.engine, args.integrator)
+    if args.csv is not None and (args.replay or args.callback):
+        raise UsageError("--csv replays a file: drop --replay and --callback")
+    traj = vertices = label = None
+    if args.csv is not None:  # bad input is said before any display is looked for
+        from ..trajectory import Trajectory
+
+        traj, vertices = Trajectory.from_csv(args.csv), read_vertices(args.csv)
+        label = f"{Path(args.csv).name}, replay"
+    check_display()
+    if args.replay:
+        from ..flex import simulate_flex
+
+        info(f"simulating {sc.name} (flexible, {sc.flex.integrator})", args.quiet)
+        run = simulate_flex(sc, callback=args.callback or "native")  # a divergence: exit 3 here
+        traj, vertices = run.trajectory, (run.trajectory.t, run.vertices)
+        label = f"flex {sc.flex.integrator}, replay"
+    status = view(
+        sc,
+        traj,
+        callback=args.callback,
+        slowmo=args.slowmo,
+        label=label,
+        display_checked=True,
+        vertices=vertices,
+    )
+    if status.startswith("diverged"):
+        raise DivergenceError(f"the live simulation {status}; {divergence_cause(sc)}")
+    if traj is not None and not traj.complete:
+        raise DivergenceError(f"the simulation diverged after t = {traj.t[-1]:.6g} s; {divergence_cause(sc)}")
     return 0
