@@ -6,7 +6,6 @@ import argparse
 import sys
 
 from ..errors import UsageError
-from ..flex_section import refuse_flexible
 from .common import add_scenario_args, scenario_from_args
 
 NAME = "sweep"
@@ -29,7 +28,9 @@ DIR/scenario.toml and DIR/sweep.json. Results are saved chunk by chunk
 interrupted sweep without redoing finished chunks, whichever backend ran them, and
 recomputes (with a warning) any chunk that is damaged or belongs to other settings. One
 sweep at a time may write DIR. A drop that gains more energy than gravity and the air can
-supply (an unstable step) counts as diverged.
+supply (an unstable step) counts as diverged. A flexible sheet ([flex] enabled = true)
+runs drop by drop (each a `sheetmj drop` of it, engine mujoco, its flex.integrator), with
+the same columns.
 
 Exit status: 0 done, 2 bad input, 130 interrupted (resume it with --resume DIR)."""
 
@@ -112,7 +113,6 @@ def _settings(args: argparse.Namespace):
     if args.resume is None:
         defaults = {"n": 1000, "seed": 0, "engine": "mujoco", "chunk": 1000}
         sc = scenario_from_args(args)
-        refuse_flexible(sc, "sweep", "sweep the rigid sheet, or run drops of the flexible one")
         return sc, SweepSettings(**{**defaults, **given}), args.out or "sweep"
     if args.out is not None and args.out != args.resume:
         raise UsageError(f"--resume {args.resume} writes to that folder; drop --out {args.out}")

@@ -164,6 +164,10 @@ def check_rows(sc: Scenario, inputs: dict[str, Array], first: int = 0) -> None:
                 f"the [sweep] ranges draw a drop that sheetmj drop refuses, drop {first + int(i)}: "
                 f"{err} (its values: {shown})"
             ) from None
+    if sc.flex.enabled:  # a flexible drop's own refusals, row by row (.flex_chunks)
+        from .flex_chunks import check_flex_rows
+
+        check_flex_rows(sc, inputs, first)
 
 
 # --------------------------------------------------------------------------- initial states

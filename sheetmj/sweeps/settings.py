@@ -75,7 +75,7 @@ class SweepSettings:
 #: The modules whose source decides a drop's numbers in a sweep: the force models' kernels
 #: (every registered model's module and the shared layer), the guard's formulas, the sweep's
 #: kernel and stepping, the model fields and MuJoCo model building (MuJoCo's ellipsoid model is
-#: a registered model: its module is among them).
+#: a registered model: its module is among them), and a flexible sheet's modules.
 KERNEL_MODULES = (
     "sheetmj.aero.base",
     "sheetmj.guard",
@@ -86,6 +86,14 @@ KERNEL_MODULES = (
     "sheetmj.sweeps.inputs",
     "sheetmj.native",
     "sheetmj.model",
+    # a flexible sheet's drop (sweeps.flex_chunks): the flex model, callback and elasticity
+    "sheetmj.sweeps.flex_chunks",
+    "sheetmj.flex",
+    "sheetmj.flex_grid",
+    "sheetmj.flex_section",
+    "sheetmj.flex_native",
+    "sheetmj.flex_cfunc",
+    "sheetmj.flex_elastic",
 )
 
 

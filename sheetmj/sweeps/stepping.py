@@ -55,6 +55,10 @@ def check_supported(sc: Scenario, settings: SweepSettings | None = None) -> None
     stops, and an engine x force model pair the engines refuse (engines.check_model)."""
     from .. import engines
 
+    if sc.flex.enabled:  # drop by drop, each a simulate_flex (.flex_chunks)
+        from .flex_chunks import check_flex_sweep
+
+        check_flex_sweep(sc, settings)
     check_model = getattr(engines, "check_model", None)  # the layer's one refusal
     if settings is not None and check_model is not None:
         check_model(sc, settings.engine, settings.integrator or "euler")
@@ -258,7 +262,12 @@ def simulate_drops(
     threads: int = 0,
     on_done: Callable[[int], None] | None = None,
 ) -> Landings:
-    """Run drops with these inputs in one Batch, the engine's callback installed meanwhile."""
+    """Run drops with these inputs in one Batch, the engine's callback installed meanwhile
+    (a flexible sheet: drop by drop, :func:`.flex_chunks.simulate_flex_drops`)."""
+    if sc.flex.enabled:
+        from .flex_chunks import simulate_flex_drops
+
+        return simulate_flex_drops(sc, settings, inputs, drops=drops, on_done=on_done)
     k = len(next(iter(inputs.values())))
     with engine_installed(model_for(sc, settings.engine)):
         run = ChunkRun(sc, settings, inputs, threads)

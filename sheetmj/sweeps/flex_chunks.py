@@ -1,0 +1,124 @@
+"""A sweep of a flexible sheet (``[flex] enabled = true``): drop by drop, each a single
+:func:`sheetmj.flex.simulate_flex`.
+
+A flexible sheet has no free joint and no per-drop model fields for ``mujoco.batch``, so a
+chunk runs its drops one after another: drop i's scenario is the sweep's scenario with row
+i's drawn inputs (:meth:`~.results.Landings.drop_overrides`, exactly what
+``sheetmj drop DIR/scenario.toml --set ...`` applies), dropped with the native callback.
+Its row holds the rigid sweep's columns by the same rules (:func:`row_of`): the last row's
+time and centre, the flips of the normal's z (``Trajectory.flips``), landed where the stop
+rule (:func:`~sheetmj.engines.base.stop_rows`) holds on the last row; a drop that diverges
+(MuJoCo warned, a non-finite state, the guard) has NaN time, x and y, landed False, and the
+flips of its trusted rows. The chunks themselves (saving, resume, Dask) are the rigid
+sweep's.
+
+    sc = load_scenario("a4-paper-flex", ["flex.nx=3", "flex.ny=4"])
+    part = simulate_flex_drops(sc, SweepSettings(n=4), draw_inputs(sc, 0, 4))
+    part.x, part.touchdown_time                  # (4,) [m], [s]
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..engines.base import stop_rows
+from ..errors import DivergenceError, ScenarioError, UsageError
+from ..scenario import Scenario
+from .results import Landings
+from .settings import SweepSettings
+
+Array = NDArray[np.float64]
+
+
+def check_flex_sweep(sc: Scenario, settings: SweepSettings | None = None) -> None:
+    """Refuse, in one line, what a flexible sweep cannot run: an engine other than mujoco
+    or a MuJoCo integrator other than euler (the flex's own is flex.integrator, as for
+    ``sheetmj drop``), and whatever a flexible drop refuses (:func:`sheetmj.flex.check_flex`:
+    sheet.inertia given, cells not thicker than the sheet, a model without a native callback)."""
+    from ..flex import check_flex
+
+    if settings is not None and (settings.engine != "mujoco" or settings.integrator != "euler"):
+        raise UsageError(
+            "a flexible sheet sweeps on engine mujoco only; its integrator is flex.integrator "
+            f"(got --engine {settings.engine} --integrator {settings.integrator})"
+        )
+    check_flex(sc)
+
+
+def check_flex_rows(sc: Scenario, inputs: dict[str, Array], first: int = 0) -> None:
+    """Refuse drawn rows a flexible drop would refuse (:func:`check_flex` on each row's
+    scenario), in one line naming the first."""
+    if not inputs:
+        return
+    rows = _table(np.arange(len(next(iter(inputs.values())))), inputs)
+    for i in range(len(rows)):
+        overrides = rows.drop_overrides(i)
+        try:
+            check_flex_sweep(sc.with_overrides(overrides))
+        except (ScenarioError, UsageError) as err:
+            shown = ", ".join(f"{k}={v}" for k, v in overrides.items())
+            raise UsageError(
+                f"the [sweep] ranges draw a drop that sheetmj drop refuses, drop {first + i}: "
+                f"{err} (its values: {shown})"
+            ) from None
+
+
+def _table(drops: NDArray[np.int64], inputs: dict[str, Array]) -> Landings:
+    """Rows to fill: NaN times and centres, no flips, not landed."""
+    k = len(drops)
+    nan = np.full(k, np.nan)
+    return Landings(
+        np.asarray(drops, dtype=np.int64),
+        nan.copy(),
+        nan.copy(),
+        nan.copy(),
+        np.zeros(k, np.int64),
+        np.zeros(k, bool),
+        inputs,
+    )
+
+
+def row_of(sc: Scenario, traj) -> tuple[float, float, float, int, bool]:
+    """(touchdown_time [s], x [m], y [m], flips, landed) of a finished drop's trajectory, by
+    the rigid sweep's rules: its last row's time and centre, ``Trajectory.flips``, and the
+    stop rule on the last row's centre (never, for sim.stop = "duration")."""
+    pos = np.array([traj["PosX"][-1], traj["PosY"][-1], traj["PosZ"][-1]])
+    landed = bool(stop_rows(sc, pos))
+    return float(traj.t[-1]), float(pos[0]), float(pos[1]), traj.flips(), landed
+
+
+def simulate_flex_drops(
+    sc: Scenario,
+    settings: SweepSettings,
+    inputs: dict[str, Array],
+    *,
+    drops: NDArray[np.int64] | None = None,
+    on_done: Callable[[int], None] | None = None,
+) -> Landings:
+    """Run the flexible drops with these inputs one after another (see the module docstring).
+
+    inputs: key -> (k,) or (k, 3) drawn values; drops: their ids (default 0..k-1); on_done
+    is called with 1 as each drop ends. settings is checked (:func:`check_flex_sweep`).
+    """
+    from ..flex import simulate_flex
+
+    check_flex_sweep(sc, settings)
+    ids = np.arange(len(next(iter(inputs.values())))) if drops is None else drops
+    part = _table(ids, inputs)
+    for i in range(len(ids)):
+        one = sc.with_overrides(part.drop_overrides(i)) if inputs else sc
+        try:
+            traj = simulate_flex(one, callback="native").trajectory
+        except DivergenceError as err:  # the rigid sweep's diverged row: NaN, not landed
+            done = err.trajectory
+            part.flips[i] = done.flips() if done is not None and len(done) else 0
+        else:
+            t, x, y, flips, landed = row_of(one, traj)
+            part.touchdown_time[i], part.x[i], part.y[i] = t, x, y
+            part.flips[i], part.landed[i] = flips, landed
+        if on_done is not None:
+            on_done(1)
+    return part
