@@ -343,13 +343,6 @@ def test_bad_flex_values_name_the_key(override):
         load_scenario("a4-paper-flex", [override])
 
 
-def test_sweep_refuses_a_flexible_sheet(tmp_path):
-    from sheetmj.cli import main
-
-    assert main(["sweep", "a4-paper-flex", "--out", str(tmp_path / "s")]) == 2
-    assert not (tmp_path / "s").exists()
-
-
 def test_a_rigid_scenario_is_refused_by_the_flex_engine():
     with pytest.raises(UsageError, match="flex.enabled"):
         simulate_flex(load_scenario("report"))

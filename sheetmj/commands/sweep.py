@@ -132,6 +132,7 @@ def run(args: argparse.Namespace) -> int:
     """Run or finish the sweep, write its files, print the summary lines."""
     from ..scene_commands import sweep_refusal
     from ..sweeps import run_sweep
+    from ..sweeps.flex_chunks import engine_label
 
     sweep_refusal(args.scenario)  # a scene of many sheets is not swept (one line)
     sc, settings, out = _settings(args)
@@ -155,7 +156,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         s = res.summary()
         print(
-            f"{s['drops']} drops ({settings.engine} / {settings.integrator}): {s['landed']} landed, "
+            f"{s['drops']} drops ({engine_label(sc, settings)}): {s['landed']} landed, "
             f"{s['airborne']} still in the air at the end, {s['diverged']} diverged"
         )
         if "mean" in s:

@@ -48,6 +48,14 @@ def check_flex_sweep(sc: Scenario, settings: SweepSettings | None = None) -> Non
     check_flex(sc)
 
 
+def engine_label(sc: Scenario, settings: SweepSettings) -> str:
+    """How a sweep's drops were stepped, in words: "mujoco / euler", or for a flexible sheet
+    "flex / implicit, 10 x 14 vertices" (as ``sheetmj drop`` says it)."""
+    if sc.flex.enabled:
+        return f"flex / {sc.flex.integrator}, {sc.flex.nx} x {sc.flex.ny} vertices"
+    return f"{settings.engine} / {settings.integrator}"
+
+
 def check_flex_rows(sc: Scenario, inputs: dict[str, Array], first: int = 0) -> None:
     """Refuse drawn rows a flexible drop would refuse (:func:`check_flex` on each row's
     scenario), in one line naming the first."""

@@ -177,13 +177,15 @@ def summary_markdown(res: SweepResult, first: dict[str, Any] | None = None) -> s
 
     first: drop 0's overrides, for the reproduction line (default: from res.inputs).
     """
+    from .flex_chunks import engine_label
+
     s, sc, st = res.summary(), res.scenario, res.settings
     drop0 = int(res.drop[0]) if len(res.drop) else 0
     head = f"# Sweep of {s['drops']} drops" + (f": {sc.name}" if sc else "")
     lines = [head, ""]
     if sc and st:
         lines += [
-            f"Engine {st.engine} / {st.integrator}, seed {st.seed}, dt {sc.sim.dt:g} s, "
+            f"Engine {engine_label(sc, st)}, seed {st.seed}, dt {sc.sim.dt:g} s, "
             f'duration {sc.sim.duration:g} s, stop "{sc.sim.stop}".',
             "",
             "Randomised per drop, uniformly and per component:",
