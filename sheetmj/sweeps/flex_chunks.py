@@ -13,7 +13,7 @@ flips of its trusted rows. The chunks themselves (saving, resume, Dask) are the 
 sweep's.
 
     sc = load_scenario("a4-paper-flex", ["flex.nx=3", "flex.ny=4"])
-    part = simulate_flex_drops(sc, SweepSettings(n=4), draw_inputs(sc, 0, 4))
+    part = simulate_flex_drops(sc, SweepSettings(n=4), draw_inputs(sc, 4, 0))
     part.x, part.touchdown_time                  # (4,) [m], [s]
 """
 
