@@ -87,9 +87,17 @@ def test_flex_demos_fall_as_docs_flex_says():
         run = simulate_flex(sc)
         amp = bending_amplitude(sc, run)
         assert low < amp.max() < high, name  # a4_flat: "up to 4.3 mm"; a4_tilted: "at most 0.9 mm"
+        t = run.trajectory
         if name == "a4_flat":
-            assert 0.3 < run.trajectory.t[np.argmax(amp)] < 0.8  # "at 0.52 s"
-            assert np.ptp(run.trajectory["PosY"]) > 0.3  # it slides off sideways
+            assert 0.3 < t.t[np.argmax(amp)] < 0.8  # "at 0.52 s"
+            assert np.ptp(t["PosY"]) > 0.3  # it slides off sideways
+            assert (
+                4.0 < t.t[-1] < 4.6 and abs(t["PosX"][-1]) < 0.05 and 0.4 < t["PosY"][-1] < 0.7
+            )  # (0.00, 0.53)
+        else:
+            assert (
+                5.6 < t.t[-1] < 6.4 and np.hypot(t["PosX"][-1], t["PosY"][-1]) < 0.15
+            )  # 5.98 s, (0.05, 0.00)
 
     preset, sets = demos["strip_tumbling"]
     sc = load_scenario(preset, sets)
@@ -98,3 +106,4 @@ def test_flex_demos_fall_as_docs_flex_says():
     assert abs(t["Omega_y"][t.t <= 0.2][-1]) < 1.0
     assert bending_amplitude(sc, run)[t.t <= 0.2].max() > 0.005
     assert t["PosX"][-1] > 1.0
+    assert 2.2 < t.t[-1] < 2.7  # "landing after 2.43 s"
