@@ -6,7 +6,7 @@
 - :class:`FlexReplay` replays a flexible drop's trajectory.csv with the vertices.npz of
   ``sheetmj drop --vertices`` (each vertex interpolated linearly between rows).
 
-Both follow :class:`sheetmj.viewer.Source`; the state shown (and the trail) is the centre
+Both follow :class:`sheetmj.view_sources.Source`; the state shown (and the trail) is the centre
 of mass's. MuJoCo's viewer draws the flex itself; its "closeup" camera follows the centre
 of mass (:func:`sheetmj.flex.build_flex_spec`).
 
@@ -31,7 +31,7 @@ from .errors import UsageError
 from .flex import FlexRecord, build_flex_model, flex_callback, local_vertices, set_flex_state, vertex_dofs
 from .scenario import Scenario
 from .trajectory import Trajectory
-from .viewer import MAX_STEPS_PER_FRAME, Replay
+from .view_sources import MAX_STEPS_PER_FRAME, Replay
 
 #: The trail keeps at most about this many points.
 TRAIL_POINTS = 200
