@@ -478,9 +478,8 @@ def divergence_cause(sc: Scenario) -> str:
         )
     elif sc.flex.integrator == "implicit":
         cause = (
-            'flex.integrator = "implicit" holds the membrane linearised in the sheet\'s mean frame: '
-            f"flex.membrane = {sc.flex.membrane:g} is likely too stiff for a bent sheet at sim.dt = "
-            f"{sc.sim.dt:g} s; lower flex.membrane or sim.dt"
+            f"flex.membrane = {sc.flex.membrane:g} is likely too stiff for the implicit step on a bent "
+            f"sheet; lower it or sim.dt (now {sc.sim.dt:g} s)"
         )
     else:
         cause = "lower sim.dt, or check the scenario's values"
