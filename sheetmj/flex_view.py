@@ -31,7 +31,7 @@ from .errors import UsageError
 from .flex import FlexRecord, build_flex_model, flex_callback, local_vertices, set_flex_state, vertex_dofs
 from .scenario import Scenario
 from .trajectory import Trajectory
-from .view_sources import MAX_STEPS_PER_FRAME, Replay
+from .view_sources import Replay, paced_steps
 
 #: The trail keeps at most about this many points.
 TRAIL_POINTS = 200
@@ -68,26 +68,19 @@ class FlexLive:
         self._k, self._status, self.error = 0, "", None
 
     def advance(self, t: float) -> None:
-        d, dt = self.data, self.sc.sim.dt
-        steps = 0
-        while (
-            not self._status
-            and self._k < self.sc.sim.n_steps
-            and steps < MAX_STEPS_PER_FRAME
-            and (self._k + 1) * dt <= t + 1e-9 * dt
-        ):
-            mujoco.mj_step(self.model, d)
-            self._k += 1
-            steps += 1
-            d.time = self._k * dt
-            if not self.record.stepped(d, d.time):
-                self.error = self.record.diverged(d.time, [])
-                self._status = f"diverged at t = {d.time:.4g} s ({self.record.why([])})"
-                break  # the state shown stays the last trusted row
-            if self.record.stopped():
-                self._status = "landed"
-        if not self._status and self._k >= self.sc.sim.n_steps:
-            self._status = "end of sim.duration"
+        if not self._status:
+            self._k, self._status = paced_steps(self.sc, self._k, t, self._step)
+
+    def _step(self, k: int) -> str:
+        """Step k (landing at t = k dt) with the drop's checks: "" to go on, "landed" or
+        "diverged at ..." (then the state shown stays the last trusted row)."""
+        d = self.data
+        mujoco.mj_step(self.model, d)
+        d.time = k * self.sc.sim.dt
+        if not self.record.stepped(d, d.time):
+            self.error = self.record.diverged(d.time, [])
+            return f"diverged at t = {d.time:.4g} s ({self.record.why([])})"
+        return "landed" if self.record.stopped() else ""
 
     def state(self) -> tuple[float, NDArray, NDArray]:
         t, pos, vel = self.record.rec.rows[-1][:3]

@@ -9,6 +9,7 @@ cycle.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any, Protocol
 
 import mujoco
@@ -25,6 +26,22 @@ from .scenario import Scenario
 from .trajectory import Trajectory
 
 MAX_STEPS_PER_FRAME = 10_000  # a live frame steps at most this many times (stays responsive)
+
+
+def paced_steps(sc: Scenario, k: int, t: float, step: Callable[[int], str]) -> tuple[int, str]:
+    """A live source's steps for one frame: from step k, take steps k + 1, k + 2, ... while
+    they land at or before simulated time t [s] (step j at j sim.dt), at most
+    MAX_STEPS_PER_FRAME and none past sim.n_steps; step(j) takes step j and returns a status
+    ("" to go on, else why it stopped). Returns (the last step taken, the status:
+    "end of sim.duration" once the last step is taken and nothing else stopped it)."""
+    dt, status, steps = sc.sim.dt, "", 0
+    while not status and k < sc.sim.n_steps and steps < MAX_STEPS_PER_FRAME and (k + 1) * dt <= t + 1e-9 * dt:
+        k += 1
+        steps += 1
+        status = step(k)
+    if not status and k >= sc.sim.n_steps:
+        status = "end of sim.duration"
+    return k, status
 
 
 class Source(Protocol):
@@ -130,30 +147,22 @@ class Live:
         return self.data.qvel[self._va : self._va + 3]
 
     def advance(self, t: float) -> None:
-        d, dt = self.data, self.sc.sim.dt
-        steps = 0
-        while (
-            not self._status
-            and self._k < self.sc.sim.n_steps
-            and steps < MAX_STEPS_PER_FRAME
-            and (self._k + 1) * dt <= t + 1e-9 * dt
-        ):
-            mujoco.mj_step(self.model, d)
-            self._k += 1
-            steps += 1
-            d.time = self._k * dt
-            pos, quat = self._pos(), d.qpos[self._qa + 3 : self._qa + 7]
-            why = broke_down(d)  # the engines' step policy
-            if why is not None:
-                self._status = f"diverged at t = {d.time:.4g} s ({why})"
-                break
-            if self._k % self._stride == 0:
-                self._trail_t.append(d.time)
-                self._trail_pos.append(pos.copy())
-            if stop_rows(self.sc, pos, quat_to_matrix(quat / np.linalg.norm(quat))):
-                self._status = "landed"
-        if not self._status and self._k >= self.sc.sim.n_steps:
-            self._status = "end of sim.duration"
+        if not self._status:
+            self._k, self._status = paced_steps(self.sc, self._k, t, self._step)
+
+    def _step(self, k: int) -> str:
+        """Step k (landing at t = k dt): "" to go on, "landed" or "diverged at ..."."""
+        d = self.data
+        mujoco.mj_step(self.model, d)
+        d.time = k * self.sc.sim.dt
+        pos, quat = self._pos(), d.qpos[self._qa + 3 : self._qa + 7]
+        why = broke_down(d)  # the engines' step policy
+        if why is not None:
+            return f"diverged at t = {d.time:.4g} s ({why})"
+        if k % self._stride == 0:
+            self._trail_t.append(d.time)
+            self._trail_pos.append(pos.copy())
+        return "landed" if stop_rows(self.sc, pos, quat_to_matrix(quat / np.linalg.norm(quat))) else ""
 
     def state(self) -> tuple[float, NDArray, NDArray]:
         return self._k * self.sc.sim.dt, self._pos().copy(), self._vel().copy()
