@@ -55,6 +55,43 @@ def _sym_mul(i00, i01, i02, i11, i12, i22, x, y, z):
     )
 
 
+def _centre(xpos, vel, mass):
+    """(total mass [kg], centre of mass (3) [m], its velocity (3) [m/s]) of the vertices."""
+    total, cx, cy, cz, vx, vy, vz = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    for i in range(xpos.shape[0]):
+        total += mass[i]
+        cx, cy, cz = cx + mass[i] * xpos[i, 0], cy + mass[i] * xpos[i, 1], cz + mass[i] * xpos[i, 2]
+        vx, vy, vz = vx + mass[i] * vel[i, 0], vy + mass[i] * vel[i, 1], vz + mass[i] * vel[i, 2]
+    return total, cx / total, cy / total, cz / total, vx / total, vy / total, vz / total
+
+
+def _inertia(xpos, mass, cx, cy, cz):
+    """The vertices' inertia tensor about (cx, cy, cz), its six upper entries [kg m^2]."""
+    j00, j01, j02, j11, j12, j22 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    for i in range(xpos.shape[0]):
+        rx, ry, rz = xpos[i, 0] - cx, xpos[i, 1] - cy, xpos[i, 2] - cz
+        mi = mass[i]
+        r2 = rx * rx + ry * ry + rz * rz
+        j00 += mi * (r2 - rx * rx)
+        j11 += mi * (r2 - ry * ry)
+        j22 += mi * (r2 - rz * rz)
+        j01 -= mi * rx * ry
+        j02 -= mi * rx * rz
+        j12 -= mi * ry * rz
+    return j00, j01, j02, j11, j12, j22
+
+
+def _spin(xpos, vel, mass, cx, cy, cz, vx, vy, vz):
+    """The vertices' angular momentum about their centre (cx, cy, cz) moving at (vx, vy, vz)
+    [kg m^2/s]: sum m_i r_i x (v_i - v_c)."""
+    hx, hy, hz = 0.0, 0.0, 0.0
+    for i in range(xpos.shape[0]):
+        rx, ry, rz = xpos[i, 0] - cx, xpos[i, 1] - cy, xpos[i, 2] - cz
+        qx, qy, qz = cross3(rx, ry, rz, vel[i, 0] - vx, vel[i, 1] - vy, vel[i, 2] - vz)
+        hx, hy, hz = hx + mass[i] * qx, hy + mass[i] * qy, hz + mass[i] * qz
+    return hx, hy, hz
+
+
 def make_cell_loads(kernel: Callable[..., Any]) -> Callable[..., Any]:
     """The per-cell loop over ``kernel`` (a model's ``loads``), in plain indexing."""
 
@@ -144,27 +181,12 @@ def mean_motion_loads(xpos, vel, mass, frc, R, h):
     difference is spread as a rigid-body acceleration field, f_i = m_i (a + alpha x r_i).
     """
     n = xpos.shape[0]
-    total = 0.0
-    cx, cy, cz, vx, vy, vz = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    for i in range(n):
-        total += mass[i]
-        cx, cy, cz = cx + mass[i] * xpos[i, 0], cy + mass[i] * xpos[i, 1], cz + mass[i] * xpos[i, 2]
-        vx, vy, vz = vx + mass[i] * vel[i, 0], vy + mass[i] * vel[i, 1], vz + mass[i] * vel[i, 2]
-    cx, cy, cz, vx, vy, vz = cx / total, cy / total, cz / total, vx / total, vy / total, vz / total
-    j00, j01, j02, j11, j12, j22 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    hx, hy, hz, fx, fy, fz, tx, ty, tz = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    total, cx, cy, cz, vx, vy, vz = _centre(xpos, vel, mass)
+    j00, j01, j02, j11, j12, j22 = _inertia(xpos, mass, cx, cy, cz)
+    hx, hy, hz = _spin(xpos, vel, mass, cx, cy, cz, vx, vy, vz)
+    fx, fy, fz, tx, ty, tz = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     for i in range(n):
         rx, ry, rz = xpos[i, 0] - cx, xpos[i, 1] - cy, xpos[i, 2] - cz
-        r2 = rx * rx + ry * ry + rz * rz
-        mi = mass[i]
-        j00 += mi * (r2 - rx * rx)
-        j11 += mi * (r2 - ry * ry)
-        j22 += mi * (r2 - rz * rz)
-        j01 -= mi * rx * ry
-        j02 -= mi * rx * rz
-        j12 -= mi * ry * rz
-        qx, qy, qz = cross3(rx, ry, rz, vel[i, 0] - vx, vel[i, 1] - vy, vel[i, 2] - vz)
-        hx, hy, hz = hx + mi * qx, hy + mi * qy, hz + mi * qz
         fx, fy, fz = fx + frc[i, 0], fy + frc[i, 1], fz + frc[i, 2]
         sx, sy, sz = cross3(rx, ry, rz, frc[i, 0], frc[i, 1], frc[i, 2])
         tx, ty, tz = tx + sx, ty + sy, tz + sz
@@ -202,15 +224,10 @@ def mean_state(xpos, vel, mass, local, R, out):
     out (9,) = centre of mass [m], its velocity [m/s], best-fit body rates [rad/s] (J w =
     sum m_i r_i x (v_i - v_c), J the vertices' inertia tensor)."""
     n = xpos.shape[0]
-    total, cx, cy, cz, vx, vy, vz = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    for i in range(n):
-        total += mass[i]
-        cx, cy, cz = cx + mass[i] * xpos[i, 0], cy + mass[i] * xpos[i, 1], cz + mass[i] * xpos[i, 2]
-        vx, vy, vz = vx + mass[i] * vel[i, 0], vy + mass[i] * vel[i, 1], vz + mass[i] * vel[i, 2]
-    cx, cy, cz, vx, vy, vz = cx / total, cy / total, cz / total, vx / total, vy / total, vz / total
+    total, cx, cy, cz, vx, vy, vz = _centre(xpos, vel, mass)
+    j00, j01, j02, j11, j12, j22 = _inertia(xpos, mass, cx, cy, cz)
+    hx, hy, hz = _spin(xpos, vel, mass, cx, cy, cz, vx, vy, vz)
     A = np.zeros((3, 2))
-    j00, j01, j02, j11, j12, j22 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    hx, hy, hz = 0.0, 0.0, 0.0
     for i in range(n):
         rx, ry, rz = xpos[i, 0] - cx, xpos[i, 1] - cy, xpos[i, 2] - cz
         mi = mass[i]
@@ -220,15 +237,6 @@ def mean_state(xpos, vel, mass, local, R, out):
         A[1, 1] += mi * ry * local[i, 1]
         A[2, 0] += mi * rz * local[i, 0]
         A[2, 1] += mi * rz * local[i, 1]
-        r2 = rx * rx + ry * ry + rz * rz
-        j00 += mi * (r2 - rx * rx)
-        j11 += mi * (r2 - ry * ry)
-        j22 += mi * (r2 - rz * rz)
-        j01 -= mi * rx * ry
-        j02 -= mi * rx * rz
-        j12 -= mi * ry * rz
-        qx, qy, qz = cross3(rx, ry, rz, vel[i, 0] - vx, vel[i, 1] - vy, vel[i, 2] - vz)
-        hx, hy, hz = hx + mi * qx, hy + mi * qy, hz + mi * qz
     U, _, Vt = np.linalg.svd(A, full_matrices=False)
     Q = U @ Vt
     nx, ny, nz = cross3(Q[0, 0], Q[1, 0], Q[2, 0], Q[0, 1], Q[1, 1], Q[2, 1])
@@ -276,23 +284,14 @@ def make_whole_sheet(kernel, cell_loads):
         w[0], w[1], w[2] = state[6], state[7], state[8]
         fx, fy, fz, tx, ty, tz = kernel(R, v, w, p_sheet)
         total = 0.0
-        j00, j01, j02, j11, j12, j22 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
         for i in range(n):
             fx, fy, fz = fx - rigid[i, 0], fy - rigid[i, 1], fz - rigid[i, 2]
             sx, sy, sz = cross3(
                 xr[i, 0] - cx, xr[i, 1] - cy, xr[i, 2] - cz, rigid[i, 0], rigid[i, 1], rigid[i, 2]
             )
             tx, ty, tz = tx - sx, ty - sy, tz - sz
-            rx, ry, rz = xpos[i, 0] - cx, xpos[i, 1] - cy, xpos[i, 2] - cz
-            mi = mass[i]
-            total += mi
-            r2 = rx * rx + ry * ry + rz * rz
-            j00 += mi * (r2 - rx * rx)
-            j11 += mi * (r2 - ry * ry)
-            j22 += mi * (r2 - rz * rz)
-            j01 -= mi * rx * ry
-            j02 -= mi * rx * rz
-            j12 -= mi * ry * rz
+            total += mass[i]
+        j00, j01, j02, j11, j12, j22 = _inertia(xpos, mass, cx, cy, cz)
         i00, i01, i02, i11, i12, i22 = _inv3(j00, j01, j02, j11, j12, j22)
         ax, ay, az = _sym_mul(i00, i01, i02, i11, i12, i22, tx, ty, tz)
         for i in range(n):
@@ -329,7 +328,7 @@ def _register_helpers(kernels: tuple[Callable[..., Any], ...]) -> None:
     from .native import _register
 
     _register((*HELPERS, *kernels))
-    for fn in (_inv3, _sym_mul):
+    for fn in (_inv3, _sym_mul, _centre, _inertia, _spin):
         if not hasattr(fn, "_sheetmj_jit"):
             register_jitable(fn)
             fn._sheetmj_jit = True  # type: ignore[attr-defined]
