@@ -13,6 +13,7 @@ import json
 import os
 import sys
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -268,6 +269,34 @@ def _import_tree(path: str, name: str = "sheetmj_old"):
     return module
 
 
+def _best_rollouts(cases: dict, rounds: int, steps: int) -> dict[str, float]:
+    """Best ns per step over ``rounds`` of ``steps``-step rollouts (mujoco.rollout) of each
+    case, name -> (model, start(m, d) setting the initial state, passive callback or None),
+    alternating the cases round by round; the callback installed around each rollout only."""
+    import time
+
+    import mujoco
+    from mujoco import rollout
+
+    best = {name: float("inf") for name in cases}
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    for _ in range(rounds):
+        for name, (m, start, callback) in cases.items():
+            d = mujoco.MjData(m)
+            start(m, d)
+            state = np.empty(mujoco.mj_stateSize(m, spec))
+            mujoco.mj_getState(m, d, state, spec)
+            previous = mujoco.get_mjcb_passive()
+            mujoco.set_mjcb_passive(callback)
+            try:
+                t0 = time.perf_counter()
+                rollout.rollout(m, d, state, nstep=steps)
+                best[name] = min(best[name], (time.perf_counter() - t0) / steps * 1e9)
+            finally:
+                mujoco.set_mjcb_passive(previous)
+    return best
+
+
 def bench_native(steps: int = 20000, rounds: int = 15, old: str | None = None) -> None:
     """ns/step of the native callback: this tree's against another tree's (side by side).
 
@@ -279,11 +308,6 @@ def bench_native(steps: int = 20000, rounds: int = 15, old: str | None = None) -
     """
     import importlib
     import os
-    import time
-
-    import mujoco
-    import numpy as np
-    from mujoco import rollout
 
     old = old or os.environ.get("SHEETMJ_BENCH_OLD")
     trees = {"new": "sheetmj"}
@@ -305,22 +329,14 @@ def bench_native(steps: int = 20000, rounds: int = 15, old: str | None = None) -
     new_model = importlib.import_module("sheetmj.model")
     sc = importlib.import_module("sheetmj.scenario").load_scenario("report", ["sim.dt=0.001"])
     cases["no fluid"] = (new_model.build_model(sc, "euler", fluid="none"), new_model, sc, None)
-    best = {name: float("inf") for name in cases}
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    for _ in range(rounds):
-        for name, (m, model, sc, callback) in cases.items():
-            d = mujoco.MjData(m)
-            model.set_initial_state(m, d, sc)
-            state = np.empty(mujoco.mj_stateSize(m, spec))
-            mujoco.mj_getState(m, d, state, spec)
-            previous = mujoco.get_mjcb_passive()
-            mujoco.set_mjcb_passive(callback)
-            try:
-                start = time.perf_counter()
-                rollout.rollout(m, d, state, nstep=steps)
-                best[name] = min(best[name], (time.perf_counter() - start) / steps * 1e9)
-            finally:
-                mujoco.set_mjcb_passive(previous)
+    best = _best_rollouts(
+        {
+            name: (m, partial(model.set_initial_state, sc=sc), cb)
+            for name, (m, model, sc, cb) in cases.items()
+        },
+        rounds,
+        steps,
+    )
     print(f"one drop, report preset, euler, dt 0.001 s, best of {rounds} rollouts of {steps} steps")
     bare = best["no fluid"]
     for name, ns in best.items():
@@ -467,11 +483,6 @@ def bench_plate3d(steps: int = 20000, rounds: int = 15) -> None:
     fluid" is the bare step. Best round of each; a callback's cost is its line minus the
     bare one. The issue's bound: plate3d / plate <= 1.2.
     """
-    import time
-
-    import mujoco
-    import numpy as np
-    from mujoco import rollout
 
     from sheetmj import load_scenario
     from sheetmj.model import build_model, set_initial_state
@@ -484,22 +495,11 @@ def bench_plate3d(steps: int = 20000, rounds: int = 15) -> None:
         cases[name] = (build_model(sc, "euler", fluid="report"), sc, native_passive(name))
     sc = load_scenario("report", base)
     cases["no fluid"] = (build_model(sc, "euler", fluid="none"), sc, None)
-    best = {name: float("inf") for name in cases}
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    for _ in range(rounds):
-        for name, (m, sc, callback) in cases.items():
-            d = mujoco.MjData(m)
-            set_initial_state(m, d, sc)
-            state = np.empty(mujoco.mj_stateSize(m, spec))
-            mujoco.mj_getState(m, d, state, spec)
-            previous = mujoco.get_mjcb_passive()
-            mujoco.set_mjcb_passive(callback)
-            try:
-                start = time.perf_counter()
-                rollout.rollout(m, d, state, nstep=steps)
-                best[name] = min(best[name], (time.perf_counter() - start) / steps * 1e9)
-            finally:
-                mujoco.set_mjcb_passive(previous)
+    best = _best_rollouts(
+        {name: (m, partial(set_initial_state, sc=sc), cb) for name, (m, sc, cb) in cases.items()},
+        rounds,
+        steps,
+    )
     bare = best["no fluid"]
     print(
         f"one drop, report sheet in still air, euler, dt 0.001 s, best of {rounds} rollouts of {steps} steps"
