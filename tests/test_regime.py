@@ -294,17 +294,9 @@ def test_sheetmj_regime_names_the_plate_models_regimes_in_the_2d_limit(
 
 
 def _jacobian_eigenvalues(i_star, coef):
-    W = APW.fixed_points()["broadside"]
-    c = {**APW.PUBLISHED, **coef}
-    x0 = np.array([0.0, -W, 0.0, 0.0, 0.0, 0.0])
-    h = 1e-7
-    J = np.zeros((4, 4))
-    for j in range(4):
-        e = np.zeros(6)
-        e[j] = h
-        up, down = APW.rhs(0, x0 + e, i_star, c), APW.rhs(0, x0 - e, i_star, c)
-        J[:, j] = (np.array(up)[:4] - np.array(down)[:4]) / (2 * h)
-    return np.linalg.eigvals(J)
+    from sheetmj.validation.checks import linearised_eigenvalues
+
+    return linearised_eigenvalues("broadside", i_star, coef)
 
 
 def test_broadside_fixed_point_is_stable_with_damping_and_unstable_at_the_published_values():

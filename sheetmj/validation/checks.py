@@ -73,15 +73,22 @@ def _cached(key: Any, fn: Callable[[], Any]) -> Any:
 # --------------------------------------------------------------------------- APW-b's own model
 
 
-def edge_on_eigenvalues(i_star: float, coefficients: dict[str, float] | None = None) -> np.ndarray:
-    """Eigenvalues [U/a] of APW-b's equations linearised at the edge-on fixed point.
+#: The fixed points' states (v_x, v_y, omega, theta) from their descent speed s [U]: edge-on
+#: glides down along the chord (v_x = -V, theta = pi/2), broadside falls across it (v_y = -W).
+_FIXED_STATES = {
+    "edge_on": lambda s: (-s, 0.0, 0.0, math.pi / 2),
+    "broadside": lambda s: (0.0, -s, 0.0, 0.0),
+}
 
-    The state (v_x, v_y, omega, theta) at v_x = -V (gliding down along the chord,
-    V = sqrt(pi/(A-B))), theta = pi/2; central differences of :func:`apw2d.rhs`.
-    """
+
+def linearised_eigenvalues(
+    fixed_point: str, i_star: float, coefficients: dict[str, float] | None = None
+) -> np.ndarray:
+    """Eigenvalues [U/a] of APW-b's equations linearised at a fixed point ("edge_on": v_x =
+    -V, V = sqrt(pi/(A-B)), theta = pi/2; "broadside": v_y = -W, W = sqrt(pi/(A+B))), in the
+    state (v_x, v_y, omega, theta); central differences of :func:`apw2d.rhs`."""
     c = {**apw2d.PUBLISHED, **(coefficients or {})}
-    V = apw2d.fixed_points(c)["edge_on"]
-    x0 = np.array([-V, 0.0, 0.0, math.pi / 2, 0.0, 0.0])
+    x0 = np.array([*_FIXED_STATES[fixed_point](apw2d.fixed_points(c)[fixed_point]), 0.0, 0.0])
     h = 1e-7
     J = np.zeros((4, 4))
     for j in range(4):
@@ -90,6 +97,11 @@ def edge_on_eigenvalues(i_star: float, coefficients: dict[str, float] | None = N
         up, down = apw2d.rhs(0, x0 + e, i_star, c), apw2d.rhs(0, x0 - e, i_star, c)
         J[:, j] = (np.asarray(up)[:4] - np.asarray(down)[:4]) / (2 * h)
     return np.linalg.eigvals(J)
+
+
+def edge_on_eigenvalues(i_star: float, coefficients: dict[str, float] | None = None) -> np.ndarray:
+    """:func:`linearised_eigenvalues` at the edge-on fixed point (the period law's lambda_u)."""
+    return linearised_eigenvalues("edge_on", i_star, coefficients)
 
 
 def check_broadside(model: str, quick: bool) -> Verdict:
