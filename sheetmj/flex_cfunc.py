@@ -32,7 +32,7 @@ from numba import carray
 
 from .aero import ForceModel, numeric_data
 from .aero.header import ADDED_INERTIA, WIND
-from .flex_elastic import ELASTIC_HEAD, jitted
+from .flex_elastic import ELASTIC_HEAD, jitted, jitted_unpack
 from .flex_native import compiled
 from .native import _SIGNATURE, _as_pointer, field_offsets
 
@@ -93,6 +93,25 @@ def flex_numeric(sc: Scenario, dofs: np.ndarray, *, aero: bool = True) -> list[f
     return [float(x) for x in head + body]
 
 
+def read_numeric(buf):
+    """The parts of :func:`flex_numeric`'s values ``buf`` (1-D float): (nvert, ncell,
+    whole_sheet, added mass, npar, qpos size, aero on, dofs, masses, flat positions (n, 3),
+    cells (c, 4) as floats, wind, the cell's and the sheet's parameters, the Kirchhoff
+    header), the arrays as views of buf. The one reader of that layout (the C callback's)."""
+    n, c, npar = int(buf[1]), int(buf[2]), int(buf[5])
+    sizes = (n, n, 3 * n, 4 * c, 3, npar, npar, 14)
+    parts = []
+    k = HEAD
+    for size in sizes:
+        parts.append(buf[k : k + size])
+        k += size
+    dofs, mass, local, cells, wind, p, p_sheet, kh = parts
+    return (
+        n, c, buf[3] != 0, buf[4] != 0, npar, int(buf[6]), buf[7] != 0,
+        dofs, mass, local.reshape((n, 3)), cells.reshape((c, 4)), wind, p, p_sheet, kh,
+    )  # fmt: skip
+
+
 _COMPILED: dict[str, Any] = {}
 _LOCK = threading.Lock()
 
@@ -100,6 +119,8 @@ _LOCK = threading.Lock()
 def _compile(model: ForceModel):
     cell_loads, mean_loads, mean_state, whole = compiled(model)
     elastic_forces, implicit_accel = jitted()
+    unpack = jitted_unpack()
+    read = numba.njit(cache=False, error_model="numpy")(read_numeric)
     mo = field_offsets("mjModel", ("nnumeric", "numeric_adr", "numeric_size", "numeric_data", "opt"))
     oo = field_offsets("mjOption", ("timestep", "gravity"))
     w_dt, w_grav = (mo["opt"] + oo["timestep"]) // 8, (mo["opt"] + oo["gravity"]) // 8
@@ -118,36 +139,19 @@ def _compile(model: ForceModel):
         nnumeric = mw[w_nn]
         sizes = carray(_as_pointer(mw[w_size]), (nnumeric,), np.int32)
         adrs = carray(_as_pointer(mw[w_adr]), (nnumeric,), np.int32)
-        adr = -1
-        eadr = -1
+        adr, size = -1, 0
+        eadr, esize = -1, 0
         for i in range(nnumeric):
             first = carray(_as_pointer(mw[w_data] + 8 * adrs[i]), (1,), np.float64)[0]
             if sizes[i] >= HEAD and first == tag:
-                adr = adrs[i]
+                adr, size = adrs[i], sizes[i]
             elif sizes[i] > ELASTIC_HEAD and first == etag:
-                eadr = adrs[i]
+                eadr, esize = adrs[i], sizes[i] - 1
         if adr < 0:
             return
-        base = mw[w_data] + 8 * adr
-        h = carray(_as_pointer(base), (HEAD,), np.float64)
-        n, c, whole_on, added, npar, nq = int(h[1]), int(h[2]), h[3] != 0, h[4] != 0, int(h[5]), int(h[6])
-        aero_on = h[7] != 0
-        k = HEAD
-        dofs = carray(_as_pointer(base + 8 * k), (n,), np.float64)
-        k += n
-        mass = carray(_as_pointer(base + 8 * k), (n,), np.float64)
-        k += n
-        local = carray(_as_pointer(base + 8 * k), (n, 3), np.float64)
-        k += 3 * n
-        cellf = carray(_as_pointer(base + 8 * k), (c, 4), np.float64)
-        k += 4 * c
-        wind = carray(_as_pointer(base + 8 * k), (3,), np.float64)
-        k += 3
-        p = carray(_as_pointer(base + 8 * k), (npar,), np.float64)
-        k += npar
-        p_sheet = carray(_as_pointer(base + 8 * k), (npar,), np.float64)
-        k += npar
-        kh = carray(_as_pointer(base + 8 * k), (14,), np.float64)
+        (n, c, whole_on, added, npar, nq, aero_on, dofs, mass, local, cellf, wind, p, p_sheet, kh) = read(
+            carray(_as_pointer(mw[w_data] + 8 * adr), (size,), np.float64)
+        )
         qpos = carray(_as_pointer(dw[w_qpos]), (nq,), np.float64)
         qvel = carray(_as_pointer(dw[w_qvel]), (nq,), np.float64)
         qfrc = carray(_as_pointer(dw[w_qfrc]), (nq,), np.float64)
@@ -182,33 +186,9 @@ def _compile(model: ForceModel):
         # sheetmj's elasticity: the linearly implicit step (sheetmj.flex_elastic)
         mf = carray(m, (model_words,), np.float64)
         eb = mw[w_data] + 8 * eadr + 8  # after the tag
-        e = carray(_as_pointer(eb), (ELASTIC_HEAD,), np.float64)
-        ne, nt, nkb, nkm, rz, rp = int(e[0]), int(e[1]), int(e[2]), int(e[3]), int(e[4]), int(e[5])
-        mu_t, lam_t, h_step, delta = e[6], e[7], e[8], e[9]
-        k = ELASTIC_HEAD
-        kbp = carray(_as_pointer(eb + 8 * k), (ne + 1,), np.float64)
-        k += ne + 1
-        kbi = carray(_as_pointer(eb + 8 * k), (nkb,), np.float64)
-        k += nkb
-        kbv = carray(_as_pointer(eb + 8 * k), (nkb,), np.float64)
-        k += nkb
-        kmp = carray(_as_pointer(eb + 8 * k), (2 * ne + 1,), np.float64)
-        k += 2 * ne + 1
-        kmi = carray(_as_pointer(eb + 8 * k), (nkm,), np.float64)
-        k += nkm
-        kmv = carray(_as_pointer(eb + 8 * k), (nkm,), np.float64)
-        k += nkm
-        tris = carray(_as_pointer(eb + 8 * k), (nt, 3), np.float64)
-        k += 3 * nt
-        dminv = carray(_as_pointer(eb + 8 * k), (nt, 2, 2), np.float64)
-        k += 4 * nt
-        area = carray(_as_pointer(eb + 8 * k), (nt,), np.float64)
-        k += nt
-        order = carray(_as_pointer(eb + 8 * k), (ne,), np.float64)
-        k += ne
-        Lz = carray(_as_pointer(eb + 8 * k), (rz, ne), np.float64)
-        k += rz * ne
-        Lp = carray(_as_pointer(eb + 8 * k), (rp, 2 * ne), np.float64)
+        (kbp, kbi, kbv, kmp, kmi, kmv, tris, dminv, area, order, Lz, Lp, mu_t, lam_t, h_step, delta) = unpack(
+            carray(_as_pointer(eb), (esize,), np.float64)
+        )
         gx, gy, gz = mf[w_grav], mf[w_grav + 1], mf[w_grav + 2]
         for i in range(n):
             a = int(dofs[i])

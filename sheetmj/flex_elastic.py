@@ -228,6 +228,25 @@ class Elastic:
 ELASTIC_HEAD = 10
 
 
+def unpack(buf):
+    """The arrays and numbers of :meth:`Elastic.flat` from its values ``buf`` (1-D float):
+    (kbp, kbi, kbv, kmp, kmi, kmv, tris (ntri, 3), dminv (ntri, 2, 2), area, order, Lz, Lp,
+    mu_t, lam_t, h, delta), as views of buf (indices as floats). The one reader of the
+    layout :meth:`Elastic.flat` writes; the C callback calls it compiled."""
+    ne, nt, nkb, nkm, rz, rp = int(buf[0]), int(buf[1]), int(buf[2]), int(buf[3]), int(buf[4]), int(buf[5])
+    sizes = (ne + 1, nkb, nkb, 2 * ne + 1, nkm, nkm, 3 * nt, 4 * nt, nt, ne, rz * ne, 2 * rp * ne)
+    parts = []
+    k = ELASTIC_HEAD
+    for size in sizes:
+        parts.append(buf[k : k + size])
+        k += size
+    kbp, kbi, kbv, kmp, kmi, kmv, tris, dminv, area, order, Lz, Lp = parts
+    return (
+        kbp, kbi, kbv, kmp, kmi, kmv, tris.reshape((nt, 3)), dminv.reshape((nt, 2, 2)), area, order,
+        Lz.reshape((rz, ne)), Lp.reshape((rp, 2 * ne)), buf[6], buf[7], buf[8], buf[9],
+    )  # fmt: skip
+
+
 def build_elastic(
     nx: int,
     ny: int,
@@ -405,7 +424,8 @@ _LOCK = threading.Lock()
 
 
 def jitted() -> tuple[Callable[..., Any], Callable[..., Any]]:
-    """(elastic_forces, implicit_accel) compiled by numba (once)."""
+    """(elastic_forces, implicit_accel) compiled by numba (once); :func:`unpack` too
+    (:func:`jitted_unpack`)."""
     with _LOCK:
         if not _JIT:
             import numba
@@ -415,4 +435,11 @@ def jitted() -> tuple[Callable[..., Any], Callable[..., Any]]:
                 numba.extending.register_jitable(fn)
             _JIT["forces"] = jit(elastic_forces)
             _JIT["accel"] = jit(implicit_accel)
+            _JIT["unpack"] = jit(unpack)
         return _JIT["forces"], _JIT["accel"]
+
+
+def jitted_unpack() -> Callable[..., Any]:
+    """:func:`unpack` compiled by numba (once)."""
+    jitted()
+    return _JIT["unpack"]

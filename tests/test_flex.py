@@ -495,3 +495,43 @@ def test_the_implicit_callback_refuses_a_timestep_it_was_not_built_for():
         m.opt.timestep = 2 * sc.sim.dt
         mujoco.mj_forward(m, d)
     assert np.all(np.isnan(d.qfrc_passive[vertex_dofs(m)]))
+
+
+def test_the_elastic_numeric_reads_back_what_was_written():
+    """sheetmj.flex_elastic.unpack (the C callback's reader) gives back Elastic.flat()'s arrays."""
+    from sheetmj.flex import elastic_of
+    from sheetmj.flex_elastic import jitted_unpack, unpack
+
+    el = elastic_of(_small("plate"))
+    want = (*el.kb, *el.km, el.tri.tris, el.tri.dminv, el.tri.area, el.order, el.Lz, el.Lp)
+    for read in (unpack, jitted_unpack()):
+        got = read(np.array(el.flat()))
+        for a, b in zip(got[:12], want):
+            assert np.array_equal(a, b)
+        assert tuple(got[12:]) == (el.mu_t, el.lam_t, el.h, el.delta)
+
+
+def test_the_flex_numeric_reads_back_what_was_written():
+    """sheetmj.flex_cfunc.read_numeric (the C callback's reader) gives back flex_numeric's parts."""
+    from sheetmj.aero import model_of, numeric_data
+    from sheetmj.aero.header import ADDED_INERTIA, WIND
+    from sheetmj.flex_cfunc import flex_numeric, read_numeric
+    from sheetmj.flex_grid import cell_scenario, grid_cells
+
+    sc = _small("plate")
+    n, dofs = 20, 3 * np.arange(20)
+    got = read_numeric(np.array(flex_numeric(sc, dofs, aero=False)))
+    model = model_of(sc)
+    assert got[:7] == (n, 12, True, True, len(model.param_vector(sc)), 58, False)
+    want = (
+        dofs,
+        vertex_masses(sc),
+        local_vertices(sc),
+        grid_cells(4, 5),
+        sc.environment.wind,
+        model.param_vector(cell_scenario(sc)),
+        model.param_vector(sc),
+        numeric_data(sc, model)[WIND : ADDED_INERTIA + 3],
+    )
+    for a, b in zip(got[7:], want):
+        assert np.array_equal(a, np.asarray(b, dtype=float))
