@@ -120,13 +120,11 @@ def build_flex_spec(sc: Scenario, *, aero: bool = True) -> mujoco.MjSpec:
         mass=s.mass,
     )
     flex.elem = grid_triangles(f.nx, f.ny).ravel().tolist()
-    own = f.integrator == "implicit"  # sheetmj's elasticity, in the callback
-    flex.young, flex.thickness = elastic_constants(f.young, s.thickness, f.membrane)
-    flex.poisson = f.poisson
-    flex.elastic2d = 0 if own else 3  # "both": MuJoCo's membrane and bending
-    flex.damping = 0.0 if own else f.damping
-    if own:
-        flex.young = 0.0
+    own = f.integrator == "implicit"  # sheetmj's elasticity, in the callback: MuJoCo's off
+    if not own:
+        flex.young, flex.thickness = elastic_constants(f.young, s.thickness, f.membrane)
+        flex.poisson, flex.damping = f.poisson, f.damping
+        flex.elastic2d = 3  # "both": MuJoCo's membrane and bending
     flex.rgba = [0.95, 0.45, 0.1, 1.0]
     for i, mass in enumerate(vertex_masses(sc)):
         spec.body(f"{SHEET}_{i}").mass = float(mass)

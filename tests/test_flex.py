@@ -535,3 +535,27 @@ def test_the_flex_numeric_reads_back_what_was_written():
     )
     for a, b in zip(got[7:], want):
         assert np.array_equal(a, np.asarray(b, dtype=float))
+
+
+def test_the_implicit_step_runs_the_bending_strip_with_a_soft_membrane_and_stops_on_a_stiff_one():
+    """docs/flex.md: flex.membrane = 5e-4 runs the tumbling paper strip at 2 ms (here its
+    first 0.3 s, where it bows most); 1e-3 diverges at 2 ms with a line naming flex.membrane
+    and runs at 1 ms."""
+    from sheetmj.errors import DivergenceError
+
+    strip = [
+        "sheet.width=0.297",
+        "sheet.height=0.04",
+        "sheet.mass=0.000950",
+        "flex.nx=21",
+        "flex.ny=4",
+        "initial.euler_deg=[0,30,0]",
+        "initial.omega=[0,8,0]",
+        "sim.duration=0.3",
+        'sim.stop="duration"',
+    ]
+    for sets in (["flex.membrane=5e-4"], ["flex.membrane=1e-3", "sim.dt=0.001"]):
+        run = simulate_flex(load_scenario("a4-paper-flex", [*strip, *sets]))
+        assert run.trajectory.t[-1] == pytest.approx(0.3)
+    with pytest.raises(DivergenceError, match="flex.membrane = 0.001 is likely too stiff"):
+        simulate_flex(load_scenario("a4-paper-flex", [*strip, "flex.membrane=1e-3"]))
