@@ -111,3 +111,13 @@ def test_what_a_flexible_sweep_cannot_run_is_one_line_and_nothing_written(tmp_pa
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and says in err
     assert not out.exists()
+
+
+def test_threads_on_a_flexible_sweep_are_said_to_do_nothing(tmp_path, capsys):
+    """--threads cannot spread a flexible sheet's drops (they run one by one): one warning line."""
+    from sheetmj.cli import main
+
+    args = ["sweep", "a4-paper-flex", "--n", "1", "--threads", "2", "--quiet", "--out", str(tmp_path / "s")]
+    sets = ["flex.nx=3", "flex.ny=4", "initial.position=[0,0,0.3]"]
+    assert main(args + [a for s in sets for a in ("--set", s)]) == 0
+    assert "--threads has no effect on a flexible sheet" in capsys.readouterr().err
